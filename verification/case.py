@@ -1,0 +1,223 @@
+"""What a verification case is: a registered function that runs itself and returns a record.
+
+Each case lives in one file of ``verification/cases/``. It declares its id, title, the
+reference it is checked against, and the parameters of each tier; its ``run`` function
+receives a :class:`CaseContext` and uses it to write tables and figures and to check
+acceptance criteria. Whatever the case measured goes into ``ctx.metrics``; every check goes
+into ``ctx.criteria``; the record's verdict is the conjunction of its checks.
+
+    @register("poisson-exact", title="...", reference="...",
+              params={"quick": {...}, "full": {...}})
+    def run(ctx):
+        ...
+        ctx.metric("max_rel_residual", r)
+        ctx.check("max_rel_residual", r, "<=", 1e-10)
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import operator
+import pkgutil
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from verification.tables import write_table
+
+TIERS = ("quick", "full")
+
+_OPS: dict[str, Callable[[float, float], bool]] = {
+    "<=": operator.le,
+    "<": operator.lt,
+    ">=": operator.ge,
+    ">": operator.gt,
+}
+
+
+@dataclass
+class Case:
+    id: str
+    title: str
+    reference: str
+    run: Callable[[CaseContext], None]
+    params: dict[str, dict[str, Any]]
+    module: str
+
+    def params_for(self, tier: str) -> dict[str, Any]:
+        if tier not in TIERS:
+            raise ValueError(f"tier must be one of {TIERS}, got {tier!r}")
+        return dict(self.params.get(tier, {}))
+
+
+@dataclass
+class CaseContext:
+    """Handed to a case's ``run``; collects what the case measured and decided."""
+
+    case_id: str
+    tier: str
+    out_dir: Path  # the report folder being written (tables/ and figures/ inside)
+    params: dict[str, Any]
+    raw_dir: Path | None = None  # ignored by git: VTK fields, large arrays
+    progress: bool = True
+    metrics: dict[str, float] = field(default_factory=dict)
+    criteria: dict[str, str] = field(default_factory=dict)
+    passed_flags: dict[str, bool] = field(default_factory=dict)
+    tables: list[str] = field(default_factory=list)
+    figures: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def metric(self, name: str, value: float) -> float:
+        value = float(value)
+        self.metrics[name] = value
+        return value
+
+    def check(self, name: str, value: float, op: str, threshold: float) -> bool:
+        """Record an acceptance criterion ``value op threshold``; NaN always fails."""
+        value = float(value)
+        ok = (not math.isnan(value)) and _OPS[op](value, threshold)
+        self.criteria[name] = (
+            f"{name} {op} {threshold:g} (measured {value:.6g}): {'pass' if ok else 'FAIL'}"
+        )
+        self.passed_flags[name] = bool(ok)
+        return ok
+
+    def check_true(self, name: str, ok: bool, description: str) -> bool:
+        """Record a criterion that is a statement, e.g. 'errors fall with refinement'."""
+        self.criteria[name] = f"{description}: {'pass' if ok else 'FAIL'}"
+        self.passed_flags[name] = bool(ok)
+        return bool(ok)
+
+    def note(self, text: str) -> None:
+        """A sentence for the report: what a deviation means, why a choice was made."""
+        self.notes.append(text)
+
+    def table(
+        self,
+        table_id: str,
+        title: str,
+        columns: Sequence[str],
+        rows: Sequence[Sequence[Any]],
+        *,
+        float_format: str = "{:.6g}",
+    ) -> str:
+        """Write ``tables/<table_id>.{csv,md,tex}`` and remember it; returns the md path."""
+        rel = write_table(self.out_dir / "tables", table_id, title, columns, rows, float_format)
+        paths = [f"tables/{table_id}.{ext}" for ext in ("csv", "md", "tex")]
+        for p in paths:
+            if p not in self.tables:
+                self.tables.append(p)
+        return rel
+
+    def figure(self, name: str, fig: Any) -> str:
+        """Save a matplotlib figure as ``figures/<name>.png`` and close it."""
+        import matplotlib.pyplot as plt
+
+        path = self.out_dir / "figures" / f"{name}.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        plt.close(fig)
+        rel = f"figures/{name}.png"
+        if rel not in self.figures:
+            self.figures.append(rel)
+        return rel
+
+    def add_figure_file(self, rel: str) -> None:
+        """Register a figure the case wrote itself (e.g. a pyvista snapshot)."""
+        if rel not in self.figures:
+            self.figures.append(rel)
+
+    @property
+    def passed(self) -> bool:
+        return bool(self.passed_flags) and all(self.passed_flags.values())
+
+
+_REGISTRY: dict[str, Case] = {}
+
+
+def register(
+    case_id: str,
+    *,
+    title: str,
+    reference: str,
+    params: dict[str, dict[str, Any]] | None = None,
+) -> Callable[[Callable[[CaseContext], None]], Callable[[CaseContext], None]]:
+    def deco(fn: Callable[[CaseContext], None]) -> Callable[[CaseContext], None]:
+        if case_id in _REGISTRY and _REGISTRY[case_id].module != fn.__module__:
+            raise ValueError(f"case id {case_id!r} registered twice")
+        _REGISTRY[case_id] = Case(
+            id=case_id,
+            title=title,
+            reference=reference,
+            run=fn,
+            params=params or {"quick": {}, "full": {}},
+            module=fn.__module__,
+        )
+        return fn
+
+    return deco
+
+
+def discover() -> dict[str, Case]:
+    """Import every module of ``verification.cases`` so that each registers itself."""
+    import verification.cases as pkg
+
+    for info in pkgutil.iter_modules(pkg.__path__):
+        if not info.name.startswith("_"):
+            importlib.import_module(f"verification.cases.{info.name}")
+    return dict(_REGISTRY)
+
+
+def run_case(
+    case: Case,
+    tier: str,
+    out_dir: Path,
+    raw_dir: Path | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run one case and return its ``results.json`` record (VERIFICATION.md format).
+
+    A case that raises is recorded as failed with the error as its criterion, so one broken
+    case never hides the others.
+    """
+    ctx = CaseContext(
+        case_id=case.id,
+        tier=tier,
+        out_dir=Path(out_dir),
+        params=case.params_for(tier),
+        raw_dir=raw_dir,
+        progress=progress,
+    )
+    t0 = time.perf_counter()
+    error = None
+    try:
+        case.run(ctx)
+    except Exception as exc:  # noqa: BLE001 - recorded, not swallowed
+        import traceback
+
+        error = f"{type(exc).__name__}: {exc}"
+        ctx.criteria["ran_to_completion"] = f"case raised {error}: FAIL"
+        ctx.passed_flags["ran_to_completion"] = False
+        ctx.notes.append("Traceback:\n" + traceback.format_exc())
+    wall = time.perf_counter() - t0
+    if not ctx.passed_flags:
+        ctx.criteria["has_criteria"] = "the case recorded no acceptance criterion: FAIL"
+        ctx.passed_flags["has_criteria"] = False
+    return {
+        "title": case.title,
+        "reference": case.reference,
+        "tier": tier,
+        "passed": ctx.passed,
+        "criteria": ctx.criteria,
+        "metrics": ctx.metrics,
+        "tables": ctx.tables,
+        "figures": ctx.figures,
+        "wall_time_s": round(wall, 3),
+        "notes": ctx.notes,
+        "params": ctx.params,
+        "error": error,
+    }

@@ -1,0 +1,1 @@
+"""One verification case per module; each registers itself with ``verification.case.register``."""

@@ -1,0 +1,316 @@
+"""Exact separable solvers for ``(a I - c L) x = b`` on the tensor MAC grid.
+
+``L = Lx (x) I + I (x) Ly`` is the 5-point Laplacian of one staggered variable (pressure at
+cell centres, or one velocity component). Each 1D operator has the form ``L1 = W^-1 S``: a
+symmetric tridiagonal ``S`` (plus two corner entries when periodic) and a diagonal weight
+``W`` (the control-volume widths). Hence ``L1`` is diagonalized by the eigenvectors of the
+symmetric ``W^-1/2 S W^-1/2`` (fast diagonalization, Lynch, Rice & Thomas 1964):
+
+    L1 = Q diag(lam) Q^-1,   Q = W^-1/2 E,   Q^-1 = E^T W^1/2.
+
+Transforming along one direction leaves one tridiagonal system per eigenmode along the
+other, solved by the batched Thomas algorithm. Poisson (``a = 0``) with Neumann or
+periodic boundaries in both directions is singular: the right-hand side is projected on the
+range and the solution has zero (area-weighted) mean.
+
+``SpluSolver`` and ``PyamgSolver`` solve the same assembled system and serve as baselines.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from core import tridiagonal
+from core.grid import Axis
+
+# boundary condition of the *variable* on one side of a 1D operator
+DIRICHLET, NEUMANN, PERIODIC = "dirichlet", "neumann", "periodic"
+
+
+@dataclass(frozen=True)
+class Operator1D:
+    """``L1 = W^-1 S`` on the unknowns of one staggered variable along one axis."""
+
+    diag: np.ndarray  # S_jj
+    off: np.ndarray  # S_{j,j+1}
+    corner: float  # S_{0,m-1} = S_{m-1,0} (periodic only, else 0)
+    w: np.ndarray  # control-volume widths
+    singular: bool  # S has the constant null vector (no Dirichlet anywhere)
+
+    @property
+    def m(self) -> int:
+        return self.w.size
+
+    @property
+    def periodic(self) -> bool:
+        return self.corner != 0.0
+
+    def dense_S(self) -> np.ndarray:
+        S = np.diag(self.diag) + np.diag(self.off, 1) + np.diag(self.off, -1)
+        if self.periodic:
+            S[0, -1] += self.corner
+            S[-1, 0] += self.corner
+        return S
+
+    def sparse_L(self) -> sp.csr_matrix:
+        S = sp.diags([self.off, self.diag, self.off], [-1, 0, 1], shape=(self.m, self.m),
+                     format="lil")
+        if self.periodic:
+            S[0, self.m - 1] += self.corner
+            S[self.m - 1, 0] += self.corner
+        return (sp.diags(1.0 / self.w) @ S.tocsr()).tocsr()
+
+
+def _assemble(cond: np.ndarray, w: np.ndarray, diag_extra: np.ndarray, corner: float,
+              singular: bool) -> Operator1D:
+    """S from edge conductances ``cond[j]`` between unknowns j and j+1."""
+    m = w.size
+    diag = -diag_extra.copy()
+    diag[:-1] -= cond
+    diag[1:] -= cond
+    if corner:
+        diag[0] -= corner
+        diag[-1] -= corner
+    return Operator1D(diag=diag, off=cond.copy(), corner=corner, w=w.copy(),
+                      singular=singular and m > 0)
+
+
+def centre_operator(axis: Axis, lo: str, hi: str) -> Operator1D:
+    """Second derivative of a cell-centred variable; ``lo``/``hi`` in DIRICHLET/NEUMANN.
+
+    Dirichlet data sits on the boundary face (half a cell from the first centre), the form
+    produced by the ghost value ``2 g - q_0`` used in the explicit stencils.
+    """
+    w = axis.widths
+    c = axis.centres
+    extra = np.zeros(w.size)
+    if axis.periodic:
+        corner = 1.0 / (0.5 * (w[0] + w[-1]))
+        return _assemble(1.0 / np.diff(c), w, extra, corner, True)
+    if lo == DIRICHLET:
+        extra[0] += 2.0 / w[0]
+    if hi == DIRICHLET:
+        extra[-1] += 2.0 / w[-1]
+    return _assemble(1.0 / np.diff(c), w, extra, 0.0, lo == NEUMANN and hi == NEUMANN)
+
+
+def face_operator(axis: Axis) -> Operator1D:
+    """Second derivative of a face-located (normal) variable.
+
+    Non-periodic: the unknowns are the interior faces 1..n-1, the boundary faces carry
+    Dirichlet data. Periodic: faces 0..n-1 (face n is face 0).
+    """
+    w = axis.widths
+    c = axis.centres
+    if axis.periodic:
+        h = np.concatenate([[0.5 * (w[0] + w[-1])], np.diff(c)])
+        return _assemble(1.0 / w[:-1], h, np.zeros(w.size), 1.0 / w[-1], True)
+    h = np.diff(c)  # faces 1..n-1
+    extra = np.zeros(h.size)
+    extra[0] += 1.0 / w[0]
+    extra[-1] += 1.0 / w[-1]
+    return _assemble(1.0 / w[1:-1], h, extra, 0.0, False)
+
+
+# --- eigen-decomposition of a 1D operator -------------------------------------------------
+
+@dataclass(frozen=True)
+class Eigen1D:
+    lam: np.ndarray
+    E: np.ndarray  # orthonormal eigenvectors of W^-1/2 S W^-1/2
+    sqrt_w: np.ndarray
+    null_index: int  # index of the exact zero eigenvalue, or -1
+
+    @staticmethod
+    def of(op: Operator1D) -> Eigen1D:
+        s = np.sqrt(op.w)
+        A = op.dense_S() / np.outer(s, s)
+        lam, E = sla.eigh(A)
+        null = -1
+        if op.singular:
+            null = int(np.argmin(np.abs(lam)))
+            lam = lam.copy()
+            lam[null] = 0.0
+            # the null vector is exactly W^1/2 * const: use it, not its round-off image
+            v = s / np.linalg.norm(s)
+            E = E.copy()
+            E[:, null] = v if np.dot(E[:, null], v) >= 0 else -v
+        return Eigen1D(lam=lam, E=np.ascontiguousarray(E), sqrt_w=s, null_index=null)
+
+    def forward(self, b: np.ndarray) -> np.ndarray:
+        """Coefficients along axis 0: ``Q^-1 b``."""
+        return self.E.T @ (self.sqrt_w[:, None] * b)
+
+    def backward(self, bh: np.ndarray) -> np.ndarray:
+        return (self.E @ bh) / self.sqrt_w[:, None]
+
+
+class EllipticSolver:
+    """Common interface: ``solve(b)`` for ``b`` of shape ``(mx, my)``."""
+
+    name = "base"
+
+    def __init__(self, op_x: Operator1D, op_y: Operator1D, a: float, c: float):
+        self.op_x, self.op_y = op_x, op_y
+        self.a, self.c = float(a), float(c)
+        self.singular = self.a == 0.0 and op_x.singular and op_y.singular
+        wx, wy = op_x.w, op_y.w
+        self.area = np.outer(wx, wy)
+
+    def matrix(self) -> sp.csr_matrix:
+        """The assembled operator ``a I - c (Lx (x) I + I (x) Ly)`` (unknowns C-ordered)."""
+        mx, my = self.op_x.m, self.op_y.m
+        L = sp.kron(self.op_x.sparse_L(), sp.identity(my)) + sp.kron(
+            sp.identity(mx), self.op_y.sparse_L())
+        return (self.a * sp.identity(mx * my) - self.c * L).tocsr()
+
+    def project(self, b: np.ndarray) -> np.ndarray:
+        """Remove the part of ``b`` outside the range of a singular operator."""
+        if not self.singular:
+            return b
+        return b - np.sum(self.area * b) / np.sum(self.area)
+
+    def gauge(self, x: np.ndarray) -> np.ndarray:
+        if not self.singular:
+            return x
+        return x - np.sum(self.area * x) / np.sum(self.area)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+class FastDiagonalization(EllipticSolver):
+    """Direct solver: dense eigenvectors in one direction, tridiagonal solves in the other.
+
+    The diagonalized direction is the periodic one if exactly one is periodic, both if both
+    are (then no tridiagonal solve remains), else the one with fewer unknowns.
+    Coefficients ``a, c`` can be changed cheaply (``set_coefficients``): only the O(N)
+    tridiagonal factorization is redone, the eigen-decomposition is kept.
+    """
+
+    name = "fast-diagonalization"
+
+    def __init__(self, op_x: Operator1D, op_y: Operator1D, a: float, c: float,
+                 eig_x: Eigen1D | None = None, eig_y: Eigen1D | None = None):
+        super().__init__(op_x, op_y, a, c)
+        if op_x.periodic and op_y.periodic:
+            self.mode = "both"
+        elif op_y.periodic:
+            self.mode = "y"
+        elif op_x.periodic:
+            self.mode = "x"
+        else:
+            self.mode = "x" if op_x.m <= op_y.m else "y"
+        self.eig_x = eig_x if eig_x is not None else (
+            Eigen1D.of(op_x) if self.mode in ("x", "both") else None)
+        self.eig_y = eig_y if eig_y is not None else (
+            Eigen1D.of(op_y) if self.mode in ("y", "both") else None)
+        self.set_coefficients(a, c)
+
+    def set_coefficients(self, a: float, c: float) -> None:
+        self.a, self.c = float(a), float(c)
+        self.singular = self.a == 0.0 and self.op_x.singular and self.op_y.singular
+        if self.mode == "both":
+            lam = self.eig_x.lam[:, None] + self.eig_y.lam[None, :]
+            denom = self.a - self.c * lam
+            if self.singular:
+                denom[self.eig_x.null_index, self.eig_y.null_index] = np.inf
+            self._inv_denom = 1.0 / denom
+            return
+        eig, tri = (self.eig_x, self.op_y) if self.mode == "x" else (self.eig_y, self.op_x)
+        # mode k: ((a - c lam_k) W - c S) xh_k = W bh_k
+        d = (self.a - self.c * eig.lam)[:, None] * tri.w[None, :] - self.c * tri.diag[None, :]
+        self._e = np.ascontiguousarray(-self.c * tri.off) if tri.m > 1 else np.zeros(1)
+        pin = np.zeros(eig.lam.size, dtype=bool)
+        if self.singular:
+            pin[eig.null_index] = True
+        self._inv, self._cp = tridiagonal.factor(d, self._e, pin)
+        self._tri_w = tri.w
+        self._null = eig.null_index if self.singular else -1
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if self.mode == "both":
+            bh = self.eig_y.forward(self.eig_x.forward(b).T).T
+            xh = bh * self._inv_denom
+            return self.eig_y.backward(self.eig_x.backward(xh).T).T
+        if self.mode == "x":
+            eig, bt = self.eig_x, b
+        else:
+            eig, bt = self.eig_y, b.T
+        bh = eig.forward(bt)
+        if self._null >= 0:
+            row = bh[self._null]
+            row -= np.dot(self._tri_w, row) / self._tri_w.sum()  # compatibility
+        bh *= self._tri_w[None, :]
+        xh = tridiagonal.solve(self._inv, self._cp, self._e, bh)
+        if self._null >= 0:
+            row = xh[self._null]
+            row -= np.dot(self._tri_w, row) / self._tri_w.sum()  # zero-mean gauge
+        x = eig.backward(xh)
+        return x if self.mode == "x" else x.T
+
+
+class SpluSolver(EllipticSolver):
+    """Baseline: sparse LU (SuperLU) of the assembled operator, factorized once."""
+
+    name = "splu"
+
+    def __init__(self, op_x: Operator1D, op_y: Operator1D, a: float, c: float):
+        super().__init__(op_x, op_y, a, c)
+        import scipy.sparse.linalg as spla
+
+        A = self.matrix().tolil()
+        if self.singular:  # pin unknown 0; the gauge is restored after the solve
+            A[0, :] = 0.0
+            A[0, 0] = 1.0
+        self._lu = spla.splu(A.tocsc())
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        rhs = self.project(b).ravel().copy()
+        if self.singular:
+            rhs[0] = 0.0
+        x = self._lu.solve(rhs).reshape(b.shape)
+        return self.gauge(x)
+
+
+class PyamgSolver(EllipticSolver):
+    """Baseline: smoothed-aggregation AMG as a preconditioner of CG, to a given residual.
+
+    Works on the symmetrized system ``Omega A`` (SPD up to sign), which is what AMG needs.
+    """
+
+    name = "pyamg"
+
+    def __init__(self, op_x: Operator1D, op_y: Operator1D, a: float, c: float,
+                 tol: float = 1e-10):
+        super().__init__(op_x, op_y, a, c)
+        import pyamg
+
+        area = self.area.ravel()
+        self._area = area
+        A = sp.diags(area) @ self.matrix()
+        self._sign = -1.0 if self.a == 0.0 else 1.0  # Poisson: -Omega L is SPD
+        self._A = (self._sign * A).tocsr()
+        self._A = 0.5 * (self._A + self._A.T)
+        self._ml = pyamg.smoothed_aggregation_solver(self._A, symmetry="symmetric")
+        self.tol = tol
+        self.last_iterations = 0
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        rhs = self._sign * self._area * self.project(b).ravel()
+        res: list[float] = []
+        x = self._ml.solve(rhs, tol=self.tol, accel="cg", maxiter=500, residuals=res)
+        self.last_iterations = len(res)
+        return self.gauge(x.reshape(b.shape))
+
+
+def backward_error(A: sp.csr_matrix, x: np.ndarray, b: np.ndarray) -> float:
+    """Normwise backward error ``||Ax-b||_inf / (||A||_inf ||x||_inf + ||b||_inf)``."""
+    xf, bf = x.ravel(), b.ravel()
+    r = A @ xf - bf
+    normA = abs(A).sum(axis=1).max()
+    return float(np.max(np.abs(r)) / (normA * np.max(np.abs(xf)) + np.max(np.abs(bf))))

@@ -1,0 +1,292 @@
+"""Tensor-product staggered (MAC) grids with non-uniform spacing.
+
+Storage convention (used by every module of the core): each array carries one ghost layer
+on each side, in both directions.
+
+- An axis of ``n`` cells has centres ``0..n-1`` stored at padded index ``k+1`` (padded
+  length ``n+2``) and faces ``0..n`` stored at padded index ``k+1`` (padded length ``n+3``).
+- In padded indices, *cell* ``J`` lies between *faces* ``J`` and ``J+1``; *face* ``I`` lies
+  between *cells* ``I-1`` and ``I``.
+- Pressure ``p`` has shape ``(nx+2, ny+2)``, ``u`` (x-faces) ``(nx+3, ny+2)``, ``v``
+  (y-faces) ``(nx+2, ny+3)``.
+
+Geometric arrays come padded the same way: ``dc`` (cell widths, length ``n+2``) and ``df``
+(distance between the centres on either side of a face, length ``n+3``). Ghost geometry
+mirrors the boundary for walls and symmetry planes and wraps for periodic axes, so that
+ghost-cell stencils reproduce the boundary conditions exactly (see ``boundaries.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+BC_KINDS = ("wall", "symmetry", "periodic")
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One direction of the grid: its face coordinates and its two boundary kinds."""
+
+    faces: np.ndarray
+    lo: str = "wall"
+    hi: str = "wall"
+
+    def __post_init__(self) -> None:
+        f = np.asarray(self.faces, dtype=float)
+        if f.ndim != 1 or f.size < 3:
+            raise ValueError("an axis needs at least 2 cells (3 face coordinates)")
+        if not np.all(np.isfinite(f)) or np.any(np.diff(f) <= 0):
+            raise ValueError("face coordinates must be finite and strictly increasing")
+        for side, kind in (("lo", self.lo), ("hi", self.hi)):
+            if kind not in BC_KINDS:
+                raise ValueError(f"boundary {side}={kind!r}: allowed {BC_KINDS}")
+        if (self.lo == "periodic") != (self.hi == "periodic"):
+            raise ValueError("periodic boundaries come in pairs (lo and hi)")
+        object.__setattr__(self, "faces", f)
+
+    @property
+    def n(self) -> int:
+        return self.faces.size - 1
+
+    @property
+    def periodic(self) -> bool:
+        return self.lo == "periodic"
+
+    @property
+    def length(self) -> float:
+        return float(self.faces[-1] - self.faces[0])
+
+    @property
+    def widths(self) -> np.ndarray:
+        return np.diff(self.faces)
+
+    @property
+    def centres(self) -> np.ndarray:
+        return 0.5 * (self.faces[1:] + self.faces[:-1])
+
+    @property
+    def max_ratio(self) -> float:
+        """Largest ratio of neighbouring cell widths (the stretching ratio)."""
+        w = self.widths
+        r = w[1:] / w[:-1]
+        return float(np.max(np.maximum(r, 1.0 / r)))
+
+    # --- padded geometry ------------------------------------------------------------------
+    def padded_widths(self) -> np.ndarray:
+        """Cell widths with one ghost cell each side (length n+2)."""
+        w = self.widths
+        if self.periodic:
+            return np.concatenate([[w[-1]], w, [w[0]]])
+        return np.concatenate([[w[0]], w, [w[-1]]])
+
+    def padded_centre_distances(self) -> np.ndarray:
+        """Distance between the two centres adjacent to each face (length n+3).
+
+        Index ``I`` is face ``I-1``'s left neighbour distance... precisely: ``df[I]`` is the
+        distance between padded cells ``I-1`` and ``I``; the two outermost entries belong to
+        faces beyond the boundary and are only used by periodic stencils.
+        """
+        dc = self.padded_widths()
+        df = np.empty(self.n + 3)
+        df[1:-1] = 0.5 * (dc[1:] + dc[:-1])
+        df[0] = df[1] if not self.periodic else 0.5 * (dc[0] + self.widths[-2])
+        df[-1] = df[-2] if not self.periodic else 0.5 * (dc[-1] + self.widths[1])
+        return df
+
+    def padded_faces(self) -> np.ndarray:
+        """Face coordinates with a ghost face each side (length n+3)."""
+        f = self.faces
+        w = self.padded_widths()
+        return np.concatenate([[f[0] - w[0]], f, [f[-1] + w[-1]]])
+
+    def padded_centres(self) -> np.ndarray:
+        f = self.padded_faces()
+        return 0.5 * (f[1:] + f[:-1])
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A 2D MAC grid: the tensor product of an x axis and a y axis."""
+
+    x: Axis
+    y: Axis
+    _cache: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.x.n, self.y.n)
+
+    @property
+    def n_cells(self) -> int:
+        return self.x.n * self.y.n
+
+    @property
+    def shape_p(self) -> tuple[int, int]:
+        return (self.x.n + 2, self.y.n + 2)
+
+    @property
+    def shape_u(self) -> tuple[int, int]:
+        return (self.x.n + 3, self.y.n + 2)
+
+    @property
+    def shape_v(self) -> tuple[int, int]:
+        return (self.x.n + 2, self.y.n + 3)
+
+    def geometry(self) -> dict[str, np.ndarray]:
+        """Padded 1D geometry: ``dxc, dyc`` (cell widths), ``dxf, dyf`` (centre distances)."""
+        if "geom" not in self._cache:
+            self._cache["geom"] = {
+                "dxc": self.x.padded_widths(),
+                "dyc": self.y.padded_widths(),
+                "dxf": self.x.padded_centre_distances(),
+                "dyf": self.y.padded_centre_distances(),
+            }
+        return self._cache["geom"]
+
+    def cell_areas(self) -> np.ndarray:
+        """Interior cell areas, shape (nx, ny)."""
+        return np.outer(self.x.widths, self.y.widths)
+
+    def min_spacing(self) -> tuple[float, float]:
+        return float(self.x.widths.min()), float(self.y.widths.min())
+
+    def describe(self) -> str:
+        return (
+            f"{self.x.n} x {self.y.n} cells ({self.n_cells} total); "
+            f"dx in [{self.x.widths.min():.3g}, {self.x.widths.max():.3g}], "
+            f"dy in [{self.y.widths.min():.3g}, {self.y.widths.max():.3g}]; "
+            f"stretching ratio x {self.x.max_ratio:.3f}, y {self.y.max_ratio:.3f}"
+        )
+
+
+# --- builders -------------------------------------------------------------------------------
+
+def uniform_axis(lo: float, hi: float, n: int, bc_lo: str = "wall", bc_hi: str = "wall") -> Axis:
+    if not (hi > lo) or n < 2:
+        raise ValueError(f"uniform axis needs hi > lo and n >= 2 (got {lo}, {hi}, {n})")
+    return Axis(np.linspace(lo, hi, n + 1), bc_lo, bc_hi)
+
+
+def uniform_grid(
+    nx: int,
+    ny: int,
+    x: tuple[float, float] = (0.0, 1.0),
+    y: tuple[float, float] = (0.0, 1.0),
+    bc_x: tuple[str, str] = ("wall", "wall"),
+    bc_y: tuple[str, str] = ("wall", "wall"),
+) -> Grid:
+    return Grid(uniform_axis(*x, nx, *bc_x), uniform_axis(*y, ny, *bc_y))
+
+
+def _geometric_widths(h0: float, h1: float, ratio: float) -> np.ndarray:
+    """Widths growing (or shrinking) geometrically from h0 toward h1, excluding both.
+
+    The number of cells is the smallest that keeps the ratio at most ``ratio``; the actual
+    ratio is then slightly smaller so that the sequence lands exactly on h1.
+    """
+    if np.isclose(h0, h1, rtol=1e-12):
+        return np.empty(0)
+    steps = int(np.ceil(abs(np.log(h1 / h0)) / np.log(ratio) - 1e-9))
+    q = (h1 / h0) ** (1.0 / steps)
+    return h0 * q ** np.arange(1, steps)
+
+
+def _geometric_tail(h: float, length: float, ratio: float) -> np.ndarray:
+    """Fewest widths ``h q, h q^2, ...`` (q <= ratio) that sum exactly to ``length``."""
+    m = 1
+    while h * sum(ratio**k for k in range(1, m + 1)) < length:
+        m += 1
+    k = np.arange(1, m + 1)
+    lo_q, hi_q = 0.5, ratio
+    for _ in range(200):  # bisection: the sum is increasing in q
+        q = 0.5 * (lo_q + hi_q)
+        if h * np.sum(q**k) < length:
+            lo_q = q
+        else:
+            hi_q = q
+    w = h * q**k
+    return w * (length / w.sum())
+
+
+def banded_axis(
+    lo: float,
+    hi: float,
+    bands: list[tuple[float, float, float]],
+    ratio: float = 1.1,
+    bc_lo: str = "wall",
+    bc_hi: str = "wall",
+) -> Axis:
+    """Uniform bands joined by geometric stretching at a ratio of at most ``ratio``.
+
+    ``bands`` is a list of ``(start, end, h)``: cells of width about ``h`` uniformly filling
+    ``[start, end]`` (``end`` is extended if the stretching needs room). The first band
+    starts at ``lo``. Between bands, and after the last band up to ``hi``, widths grow
+    geometrically up to ``hi``, with the growth factor adjusted (never above ``ratio``) so
+    that the last face lands exactly on ``hi``.
+    """
+    if ratio <= 1.0:
+        raise ValueError(f"stretching ratio must be > 1 (got {ratio})")
+    widths: list[float] = []
+    pos = lo
+    for k, (start, end, h) in enumerate(bands):
+        if h <= 0 or end <= start:
+            raise ValueError(f"band {k}: need end > start and h > 0 (got {start}, {end}, {h})")
+        if k == 0 and not np.isclose(start, lo):
+            raise ValueError("the first band must start at the axis' low end")
+        if widths:
+            trans = _geometric_widths(widths[-1], h, ratio)
+            widths.extend(trans)
+            pos += float(trans.sum())
+        m = max(1, int(round((end - pos) / h)))
+        widths.extend([h] * m)
+        pos += m * h
+    if pos < hi:
+        widths.extend(_geometric_tail(widths[-1], hi - pos, ratio))
+    faces = lo + np.concatenate([[0.0], np.cumsum(widths)])
+    faces[-1] = hi
+    if faces[-2] >= hi:
+        raise ValueError("bands extend beyond the axis' high end")
+    return Axis(faces, bc_lo, bc_hi)
+
+
+def rebound_grid(
+    radius: float,
+    eta: float,
+    x_extent: float,
+    y_extent: float,
+    y_release: float,
+    cells_per_diameter: float = 30.0,
+    gap_cells: int = 20,
+    x_gap_cells_per_radius: float = 100.0,
+    ratio: float = 1.1,
+    bc_x: tuple[str, str] = ("symmetry", "wall"),
+    bc_y: tuple[str, str] = ("wall", "wall"),
+) -> Grid:
+    """The seed's half-domain grid for a disc settling on the wall ``y = 0``.
+
+    - y: ``gap_cells`` uniform cells across the cut-off ``eta R`` at the wall, geometric
+      stretching up to ``D / cells_per_diameter``, uniform along the fall path up to
+      ``y_release + 1.5 R``, stretching to ``y_extent``.
+    - x: a fine band ``|x| < 0.3 R`` (lubrication neck, width ~ sqrt(2 R h)) with
+      ``x_gap_cells_per_radius`` cells per radius, stretching to the body spacing, a
+      uniform band up to ``1.5 R``, stretching to ``x_extent``.
+    """
+    d = 2.0 * radius
+    h_body = d / cells_per_diameter
+    h_wall = eta * radius / gap_cells
+    ybands = [(0.0, eta * radius, h_wall), (eta * radius, y_release + 1.5 * radius, h_body)]
+    y_axis = banded_axis(0.0, y_extent, ybands, ratio, *bc_y)
+    h_neck = min(radius / x_gap_cells_per_radius, h_body)
+    xbands = [(0.0, 0.3 * radius, h_neck), (0.3 * radius, 1.5 * radius, h_body)]
+    x_axis = banded_axis(0.0, x_extent, xbands, ratio, *bc_x)
+    return Grid(x_axis, y_axis)
+
+
+def seed_grid(radius: float = 1.0, eta: float = 0.01, **kw) -> Grid:
+    """The seed's grid: half domain [0, 20R] x [0, 100R], release at y = 90R,
+    20 cells across eta R = 0.01 R, 30 cells per diameter, ratio <= 1.1."""
+    kw.setdefault("cells_per_diameter", 30.0)
+    kw.setdefault("gap_cells", 20)
+    return rebound_grid(radius, eta, 20.0 * radius, 100.0 * radius, 90.0 * radius, **kw)

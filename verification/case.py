@@ -46,6 +46,8 @@ class Case:
     run: Callable[[CaseContext], None]
     params: dict[str, dict[str, Any]]
     module: str
+    headline: str | None = None  # metric shown in the report's summary (default: first)
+    tolerances: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def params_for(self, tier: str) -> dict[str, Any]:
         if tier not in TIERS:
@@ -138,6 +140,28 @@ class CaseContext:
 
 _REGISTRY: dict[str, Case] = {}
 
+DEFAULT_TOLERANCE = {"rel": 1e-6, "abs": 1e-12}
+
+
+def normalize_tolerances(tolerances: dict[str, Any]) -> dict[str, dict[str, float]]:
+    """``{metric: rel | (rel, abs) | {"rel", "abs"}}`` -> ``{metric: {"rel", "abs"}}``."""
+    out: dict[str, dict[str, float]] = {}
+    for name, tol in tolerances.items():
+        if isinstance(tol, int | float):
+            t = {"rel": float(tol), "abs": DEFAULT_TOLERANCE["abs"]}
+        elif isinstance(tol, dict):
+            unknown = set(tol) - {"rel", "abs"}
+            if unknown:
+                raise ValueError(f"tolerance of {name!r}: unknown keys {sorted(unknown)}")
+            t = {**DEFAULT_TOLERANCE, **{k: float(v) for k, v in tol.items()}}
+        else:
+            rel, abs_ = tol
+            t = {"rel": float(rel), "abs": float(abs_)}
+        if t["rel"] < 0 or t["abs"] < 0:
+            raise ValueError(f"tolerance of {name!r} must be non-negative, got {t}")
+        out[name] = t
+    return out
+
 
 def register(
     case_id: str,
@@ -145,7 +169,18 @@ def register(
     title: str,
     reference: str,
     params: dict[str, dict[str, Any]] | None = None,
+    headline: str | None = None,
+    tolerances: dict[str, Any] | None = None,
 ) -> Callable[[Callable[[CaseContext], None]], Callable[[CaseContext], None]]:
+    """Register a case.
+
+    ``headline`` names the metric shown in the report's summary table (default: the first
+    metric the case records). ``tolerances`` maps a metric name to how far it may move
+    between two reports before the report's diff lists it: a relative tolerance (float), a
+    ``(rel, abs)`` pair or ``{"rel": ..., "abs": ...}``; the default is rel 1e-6, abs 1e-12.
+    """
+    tols = normalize_tolerances(tolerances or {})
+
     def deco(fn: Callable[[CaseContext], None]) -> Callable[[CaseContext], None]:
         if case_id in _REGISTRY and _REGISTRY[case_id].module != fn.__module__:
             raise ValueError(f"case id {case_id!r} registered twice")
@@ -156,6 +191,8 @@ def register(
             run=fn,
             params=params or {"quick": {}, "full": {}},
             module=fn.__module__,
+            headline=headline,
+            tolerances=tols,
         )
         return fn
 
@@ -207,6 +244,8 @@ def run_case(
     if not ctx.passed_flags:
         ctx.criteria["has_criteria"] = "the case recorded no acceptance criterion: FAIL"
         ctx.passed_flags["has_criteria"] = False
+    # A declared headline that was never measured stays declared: the report shows it missing.
+    headline = case.headline or next(iter(ctx.metrics), None)
     return {
         "title": case.title,
         "reference": case.reference,
@@ -220,4 +259,8 @@ def run_case(
         "notes": ctx.notes,
         "params": ctx.params,
         "error": error,
+        # optional fields (not in the VERIFICATION.md schema, which they extend)
+        "criteria_passed": dict(ctx.passed_flags),
+        "headline": headline,
+        "tolerances": case.tolerances,
     }

@@ -1,0 +1,213 @@
+"""Incompressible Navier-Stokes (or Stokes) by a fractional-step projection.
+
+One step from ``t`` to ``t + dt`` (kinematic pressure ``p`` = pressure / density):
+
+1. predictor, in delta form ``du = u* - u^n``::
+
+       (I - nu dt/2 L0) du = dt [ -AB2(N) - G p^(n-1/2) + nu L u^n + f^(n+1/2) ]
+
+   Adams-Bashforth 2 for the advection ``N`` (variable-step coefficients, Euler on the
+   first step), Crank-Nicolson for viscosity (``L0``: the Laplacian with homogeneous data;
+   the wall data enters through ``L u^n``). Solved by fast diagonalization.
+2. an optional hook (the immersed boundary) modifies ``u*`` in place;
+3. projection: ``L phi = D u* / dt``, ``u^(n+1) = u* - dt G phi`` and the rotational
+   pressure update ``p^(n+1/2) = p^(n-1/2) + phi - (nu / 2) D u*`` (Brown, Cortez & Minion,
+   J. Comput. Phys. 2001), which keeps the pressure free of the splitting's boundary layer.
+
+A Stokes solver (``advection=False``) skips step 1's advection entirely.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core import operators as ops
+from core.boundaries import Boundaries
+from core.elliptic import FastDiagonalization
+from core.grid import Grid
+
+Forcing = Callable[[float], tuple[np.ndarray, np.ndarray]]
+Hook = Callable[[np.ndarray, np.ndarray, float, float], None]
+
+
+@dataclass
+class FluidState:
+    """Padded velocity and (kinematic) pressure, and the AB2 history."""
+
+    u: np.ndarray
+    v: np.ndarray
+    p: np.ndarray
+    t: float = 0.0
+    step: int = 0
+    adv_u: np.ndarray | None = None  # advection at the previous step (AB2)
+    adv_v: np.ndarray | None = None
+    dt_prev: float | None = None
+
+    @staticmethod
+    def zeros(grid: Grid) -> FluidState:
+        return FluidState(np.zeros(grid.shape_u), np.zeros(grid.shape_v), np.zeros(grid.shape_p))
+
+    def copy(self) -> FluidState:
+        c = lambda a: None if a is None else a.copy()  # noqa: E731
+        return FluidState(self.u.copy(), self.v.copy(), self.p.copy(), self.t, self.step,
+                          c(self.adv_u), c(self.adv_v), self.dt_prev)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        d = {"u": self.u, "v": self.v, "p": self.p,
+             "t": np.array(self.t), "step": np.array(self.step)}
+        if self.adv_u is not None:
+            d.update(adv_u=self.adv_u, adv_v=self.adv_v, dt_prev=np.array(self.dt_prev))
+        return d
+
+    @staticmethod
+    def from_arrays(d) -> FluidState:
+        has = "adv_u" in d
+        return FluidState(np.array(d["u"]), np.array(d["v"]), np.array(d["p"]),
+                          float(d["t"]), int(d["step"]),
+                          np.array(d["adv_u"]) if has else None,
+                          np.array(d["adv_v"]) if has else None,
+                          float(d["dt_prev"]) if has else None)
+
+
+@dataclass
+class StepTimings:
+    """Wall time spent per part of the step (seconds, accumulated)."""
+
+    elliptic: float = 0.0
+    advection: float = 0.0
+    explicit: float = 0.0
+    hook: float = 0.0
+    projection_other: float = 0.0
+    n_solves: int = 0
+    n_steps: int = 0
+    extra: dict[str, float] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, float]:
+        d = {k: getattr(self, k) for k in ("elliptic", "advection", "explicit", "hook",
+                                           "projection_other", "n_solves", "n_steps")}
+        d.update(self.extra)
+        return d
+
+
+class FluidSolver:
+    def __init__(self, grid: Grid, nu: float, boundaries: Boundaries | None = None,
+                 advection: bool = True, forcing: Forcing | None = None,
+                 timed: bool = False):
+        if not (nu > 0 and np.isfinite(nu)):
+            raise ValueError(f"kinematic viscosity must be finite and > 0 (got {nu})")
+        self.grid = grid
+        self.nu = float(nu)
+        self.B = boundaries or Boundaries(grid)
+        self.advection = advection
+        self.forcing = forcing
+        self.geom = grid.geometry()
+        self.su, self.sv, self.sp = self.B.u_slices(), self.B.v_slices(), self.B.p_slices()
+        self._dt_helmholtz: float | None = None
+        self.helm_u = FastDiagonalization(*self.B.u_operators(), 1.0, 0.0)
+        self.helm_v = FastDiagonalization(*self.B.v_operators(), 1.0, 0.0)
+        self.poisson = FastDiagonalization(*self.B.p_operators(), 0.0, -1.0)
+        self.timings = StepTimings() if timed else None
+        self._phi = np.zeros(grid.shape_p)
+
+    # --- pieces ----------------------------------------------------------------------------
+    def _set_dt(self, dt: float) -> None:
+        if dt != self._dt_helmholtz:
+            c = 0.5 * self.nu * dt
+            self.helm_u.set_coefficients(1.0, c)
+            self.helm_v.set_coefficients(1.0, c)
+            self._dt_helmholtz = dt
+
+    def fill(self, s: FluidState) -> None:
+        self.B.fill_u(s.u)
+        self.B.fill_v(s.v)
+        self.B.fill_p(s.p)
+
+    def divergence(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        g = self.geom
+        return ops.divergence(u, v, g["dxc"], g["dyc"])
+
+    def advection_terms(self, u, v):
+        g = self.geom
+        a = (g["dxc"], g["dxf"], g["dyc"], g["dyf"])
+        return ops.advection_u(u, v, *a), ops.advection_v(u, v, *a)
+
+    def max_cfl(self, s: FluidState, dt: float) -> float:
+        """Advective Courant number ``max(|u| dt/dx + |v| dt/dy)`` over cells."""
+        nx, ny = self.grid.shape
+        uc = 0.5 * np.abs(s.u[1:nx + 1, 1:ny + 1] + s.u[2:nx + 2, 1:ny + 1])
+        vc = 0.5 * np.abs(s.v[1:nx + 1, 1:ny + 1] + s.v[1:nx + 1, 2:ny + 2])
+        return float(np.max(uc * dt / self.grid.x.widths[:, None]
+                            + vc * dt / self.grid.y.widths[None, :]))
+
+    # --- one step --------------------------------------------------------------------------
+    def step(self, s: FluidState, dt: float, hook: Hook | None = None) -> FluidState:
+        """Advance ``s`` in place by ``dt``; ``hook(u*, v*, t_new, dt)`` may force u*."""
+        import time
+
+        clock = time.perf_counter
+        T = self.timings
+        g = self.geom
+        a = (g["dxc"], g["dxf"], g["dyc"], g["dyf"])
+        su, sv, sp = self.su, self.sv, self.sp
+        t0 = clock()
+        self._set_dt(dt)
+        self.fill(s)
+        ru = self.nu * ops.laplacian_u(s.u, *a)
+        rv = self.nu * ops.laplacian_v(s.v, *a)
+        ru -= ops.gradient_x(s.p, g["dxf"])
+        rv -= ops.gradient_y(s.p, g["dyf"])
+        t1 = clock()
+        if self.advection:
+            nu_, nv_ = self.advection_terms(s.u, s.v)
+            if s.adv_u is None:
+                ru -= nu_
+                rv -= nv_
+            else:
+                w = dt / s.dt_prev
+                ru -= (1.0 + 0.5 * w) * nu_ - 0.5 * w * s.adv_u
+                rv -= (1.0 + 0.5 * w) * nv_ - 0.5 * w * s.adv_v
+            s.adv_u, s.adv_v = nu_, nv_
+        t2 = clock()
+        if self.forcing is not None:
+            fu, fv = self.forcing(s.t + 0.5 * dt)
+            ru += fu
+            rv += fv
+        t3 = clock()
+        s.u[su] += self.helm_u.solve(dt * ru[su])
+        s.v[sv] += self.helm_v.solve(dt * rv[sv])
+        t4 = clock()
+        self.B.fill_u(s.u)
+        self.B.fill_v(s.v)
+        if hook is not None:
+            hook(s.u, s.v, s.t + dt, dt)
+            self.B.fill_u(s.u)
+            self.B.fill_v(s.v)
+        t5 = clock()
+        div = self.divergence(s.u, s.v)
+        t6 = clock()
+        phi = self._phi
+        phi[sp] = self.poisson.solve(div[sp] / dt)
+        t7 = clock()
+        self.B.fill_p(phi)
+        s.u[su] -= dt * ops.gradient_x(phi, g["dxf"])[su]
+        s.v[sv] -= dt * ops.gradient_y(phi, g["dyf"])[sv]
+        s.p[sp] += phi[sp] - 0.5 * self.nu * div[sp]
+        self.B.fill_u(s.u)
+        self.B.fill_v(s.v)
+        self.B.fill_p(s.p)
+        s.t += dt
+        s.step += 1
+        s.dt_prev = dt
+        if T is not None:
+            t8 = clock()
+            T.explicit += (t1 - t0) + (t3 - t2)
+            T.advection += t2 - t1
+            T.elliptic += (t4 - t3) + (t7 - t6)
+            T.hook += t5 - t4
+            T.projection_other += (t6 - t5) + (t8 - t7)
+            T.n_solves += 3
+            T.n_steps += 1
+        return s

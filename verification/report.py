@@ -127,7 +127,7 @@ def _pid_alive(pid: int) -> bool:
         return False  # a leftover of this process, not a build in progress
     try:
         os.kill(pid, 0)  # signal 0: existence check only
-    except ProcessLookupError:
+    except (ProcessLookupError, OverflowError):
         return False
     except PermissionError:
         return True

@@ -230,6 +230,8 @@ def build_report(
         raise ValueError(f"unknown case id(s) {', '.join(unknown)}; registered: "
                          f"{', '.join(sorted(registry)) or 'none'}")
     selected = list(ids) if ids else sorted(registry)
+    if not registry and echo:
+        echo("warning: no verification case is registered; the report will be empty")
     version = version or prov.package_version(root)
     reports_dir = Path(reports_dir)
     reports_dir.mkdir(parents=True, exist_ok=True)

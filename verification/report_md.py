@@ -103,7 +103,9 @@ def _case_section(cid: str, rec: dict[str, Any], warnings: list[str], folder: Pa
         out += [f"> **Warning:** {w}", ""]
 
     out += ["#### Criteria", "", "| criterion | condition | result |", "|---|---|---|"]
-    out += [f"| `{_cell(n)}` | {_cell(c)} | {_pf(ok)} |" for n, c, ok in criteria_rows(rec)]
+    # Conditions are generated text, not Markdown: keep a '*' in a name from emphasizing.
+    out += [f"| `{_cell(n)}` | {_cell(c).replace('*', chr(92) + '*')} | {_pf(ok)} |"
+            for n, c, ok in criteria_rows(rec)]
     out.append("")
     metrics = rec.get("metrics", {})
     if metrics:

@@ -70,7 +70,14 @@ def fakes():
 
 @pytest.fixture
 def dirs(tmp_path):
-    return {"reports_dir": tmp_path / "reports", "cache_dir": tmp_path / "cache"}
+    """Reports and cache folders, and a tiny project root (pyproject, core/, no git) so that
+    the inputs hashes do not depend on the real core/, which others edit concurrently."""
+    root = tmp_path / "project"
+    (root / "core").mkdir(parents=True)
+    (root / "verification").mkdir()
+    (root / "pyproject.toml").write_text('[project]\nname = "x"\nversion = "0.1.0"\n')
+    (root / "core" / "solver.py").write_text("ANSWER = 42\n")
+    return {"reports_dir": tmp_path / "reports", "cache_dir": tmp_path / "cache", "root": root}
 
 
 def build(cases, dirs, **kw):
@@ -129,7 +136,8 @@ def test_results_json_schema_and_layout(fakes, dirs):
 
     prov = json.loads((folder / "provenance.json").read_text())
     assert prov["version"] == "0.1.0" and prov["tier"] == "quick"
-    assert set(prov["git"]) >= {"commit", "dirty"}
+    assert set(prov["git"]) >= {"commit", "dirty"}  # None here: the test root has no git
+    assert res["commit"] is None and "commit unknown (no git)" in (folder / "report.md").read_text()
     assert prov["dependencies"]["numpy"] and prov["dependencies"]["python"]
     assert prov["cpu"]["cores"] >= 1 and prov["cpu"]["model"]
     assert len(prov["core_version"]["sources_sha256"]) == 64
@@ -246,6 +254,11 @@ def test_cache_hit_miss_and_fresh(fakes, dirs):
     fresh = build(cases, dirs, fresh=True)
     assert RUNS == {"fake-conv": 2, "fake-threshold": 3}
     assert sorted(fresh.ran) == ["fake-conv", "fake-threshold"]
+
+    # a change in the core is a change of every case's inputs
+    (dirs["root"] / "core" / "solver.py").write_text("ANSWER = 43\n")
+    again = build(cases, dirs)
+    assert RUNS == {"fake-conv": 3, "fake-threshold": 4} and again.cached == []
 
 
 def test_tier_is_part_of_the_inputs_hash(fakes, dirs):
@@ -403,3 +416,18 @@ def test_command_line_report_and_run(fakes, dirs, monkeypatch, tmp_path, capsys)
     assert main(["run", "--out", str(tmp_path / "run"), "--cases", "fake-conv"]) == 0
     run_res = json.loads((tmp_path / "run" / "results.json").read_text())
     assert run_res["cases"]["fake-conv"]["passed"] is True
+
+
+def test_provenance_of_the_real_repository():
+    import tomllib
+
+    from verification import provenance as prov
+
+    with open(prov.ROOT / "pyproject.toml", "rb") as fh:
+        assert prov.package_version() == tomllib.load(fh)["project"]["version"]
+    g = prov.git_info()
+    assert g["commit"] is None or re.fullmatch(r"[0-9a-f]{40}", g["commit"])
+    assert g["dirty"] in (None, True, False)
+    assert prov.git_info(Path("/"))["commit"] is None  # no git there: tolerated
+    assert prov.cpu_info()["cores"] >= 1
+    assert prov.dependency_versions()["numpy"]

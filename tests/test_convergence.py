@@ -97,8 +97,8 @@ def test_gci_recovers_order_and_limit_for_nonuniform_ratios(p, c, sign, phi_exac
     assert g.p == pytest.approx(p, rel=1e-7)
     assert g.phi_ext21 == pytest.approx(phi_exact, rel=1e-9, abs=1e-12)
     assert g.phi_ext32 == pytest.approx(phi_exact, rel=1e-9, abs=1e-12)
-    # On a pure power law the asymptotic ratio is phi1/phi2.
-    assert g.asymptotic_ratio == pytest.approx(phi[0] / phi[1], rel=1e-7)
+    # On a pure power law the asymptotic ratio is |phi1/phi2| (GCIs are relative to phi).
+    assert g.asymptotic_ratio == pytest.approx(abs(phi[0] / phi[1]), rel=1e-7)
 
 
 def test_nonuniform_ratio_uses_celik_iteration_or_its_fallback():

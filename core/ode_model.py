@@ -365,15 +365,14 @@ def _approach_zeta(problem, c, rtol, atol):
     return -float(sol.y[0, -1]), math.nan, sol.nfev
 
 
-def _approach_time(problem, c, dc, rtol, atol):
-    """Integrate ``(zeta, V)`` in time with events for contact and stopping."""
+def _approach_time(problem, c, rtol, atol):
+    """Integrate ``(zeta, V)`` in time with events for contact and stopping. Not stiff:
+    the velocity relaxes on the time the gap takes to close, so an explicit method wins
+    (measured: DOP853 ~20x faster than Radau with the analytic Jacobian, same accuracy)."""
     eta = problem.eta
 
     def rhs(t, y):
         return [y[1], -c(y[0]) * y[1]]
-
-    def jac(t, y):
-        return [[0.0, 1.0], [-dc(y[0]) * y[1], -c(y[0])]]
 
     def contact(t, y):
         return y[0] - eta
@@ -486,7 +485,7 @@ def solve(problem: ReboundProblem | Scene, *, approach: str = "zeta", contact: s
     if approach == "zeta":
         vc, zstop, nfev = _approach_zeta(problem, c, rtol, atol)
     else:
-        vc, zstop, nfev = _approach_time(problem, c, dc, rtol, atol)
+        vc, zstop, nfev = _approach_time(problem, c, rtol, atol)
     nan = math.nan
     common = dict(problem=problem, Vc_over_Vt=vc, zeta_stop=zstop, **scales)
     if vc <= 0.0:

@@ -29,6 +29,7 @@ gamma = 2) is drawn from ``core.models``.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -254,8 +255,7 @@ def _restitution_study(ctx, p):
             sc = base.with_stokes(s)
             r = O.solve(sc)
             e_ode.append(r.e)
-            e_along.append(O.solve(O.Scene(**{**sc.__dict__, "contact_lubrication": "along"})
-                                   ).e)
+            e_along.append(O.solve(replace(sc, contact_lubrication="along")).e)
             e_cl.append(_e_closed(sc, a, eta))
             if r.rebounded:  # contact phase against the damped-oscillator law [Vr_Vc0]
                 lam = M.lubrication_coefficient(sc.mu, eta)

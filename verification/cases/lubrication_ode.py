@@ -296,9 +296,11 @@ def _restitution_study(ctx, p):
         ax.plot(St, res[a][0], "o", color=col, ms=4, label=f"ODE, alpha={a:g}")
         ax.plot(St, res[a][2], ":", color=col, label=f"e_general, alpha={a:g}")
         ax.plot(St, res[a][1], "-", color=col, lw=0.6, alpha=0.7)
-    ax.xaxis.set_minor_formatter(plt.NullFormatter())
     ax.set(xscale="log", xlabel="St", ylabel="e", ylim=(0, 1.02),
            title="e vs St (style of the seed's Fig. 9b); thin: lubrication along the motion")
+    ticks = [t for t in (20, 50, 100, 200, 500, 1000) if St_c <= t <= p["st_max_e"]]
+    ax.set_xticks(ticks, [f"{t:g}" for t in ticks])  # after set_xscale, which resets them
+    ax.xaxis.set_minor_formatter(plt.NullFormatter())
     ax.legend(fontsize=7, ncol=2)
     ctx.figure("lubrication_ode_restitution", fig)
 

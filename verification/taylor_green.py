@@ -60,6 +60,10 @@ class TaylorGreen:
     def p(self, x, y, t):
         return -0.25 * (np.cos(2 * self.k * x) + np.cos(2 * self.k * y)) * self.decay(t) ** 2
 
+    def psi(self, x, y, t):
+        """Stream function, ``u = d psi/dy``, ``v = -d psi/dx``."""
+        return np.cos(self.k * x) * np.cos(self.k * y) * self.decay(t) / self.k
+
     # --- sampled on a padded grid ---------------------------------------------------------
     def fields(self, grid: Grid, t: float, t_p: float | None = None):
         """Padded ``(u, v, p)``; ``p`` at time ``t_p`` (default ``t``)."""
@@ -70,10 +74,38 @@ class TaylorGreen:
         p = self.p(xc[:, None], yc[None, :], t if t_p is None else t_p)
         return u, v, p
 
-    def state(self, grid: Grid, t: float, dt: float, boundaries: Boundaries) -> FluidState:
-        """Initial state at ``t`` for a step ``dt``: the stepper's pressure lives at
-        ``t - dt/2`` (it is ``p^(n-1/2)``), so it is set to the exact ``p(t - dt/2)``."""
+    def discrete_velocity(self, grid: Grid, t: float):
+        """Padded ``(u, v)`` from the stream function sampled at the cell corners:
+        ``u = (psi_N - psi_S) / dy``, ``v = -(psi_E - psi_W) / dx``.
+
+        Discretely divergence-free to round-off on any grid (the point samples of
+        ``fields`` are not on a stretched grid: their discrete divergence is ``O(h^2)``).
+        Each value is the face average of the exact velocity, ``O(h^2)`` from the point
+        value.
+        """
+        xf, yf = grid.x.padded_faces(), grid.y.padded_faces()
+        psi = self.psi(xf[:, None], yf[None, :], t)
+        u = (psi[:, 1:] - psi[:, :-1]) / grid.y.padded_widths()[None, :]
+        v = -(psi[1:, :] - psi[:-1, :]) / grid.x.padded_widths()[:, None]
+        return u, v
+
+    def state(self, grid: Grid, t: float, dt: float, boundaries: Boundaries,
+              init: str = "stream") -> FluidState:
+        """Initial state at ``t`` for a step ``dt``.
+
+        The stepper's pressure lives at ``t - dt/2`` (it is ``p^(n-1/2)``), so it is set to
+        the exact ``p(t - dt/2)``. ``init="stream"`` (default) takes the discretely
+        divergence-free velocity of ``discrete_velocity``; ``init="point"`` the point
+        samples, whose ``O(h^2)`` discrete divergence on a stretched grid the first
+        projection removes, but which leaves an ``O(dt h^2)`` error through the AB2 history
+        of the advection term (first order in ``dt`` at a fixed grid; see the
+        ``taylor-green-time`` case).
+        """
         u, v, p = self.fields(grid, t, t - 0.5 * dt)
+        if init == "stream":
+            u, v = self.discrete_velocity(grid, t)
+        elif init != "point":
+            raise ValueError(f"init must be 'stream' or 'point' (got {init!r})")
         s = FluidState(u, v, p, t=t)
         boundaries.fill_u(s.u)
         boundaries.fill_v(s.v)
@@ -141,7 +173,8 @@ def pressure_error(tg: TaylorGreen, solver: FluidSolver, s: FluidState) -> float
 
 
 def run(tg: TaylorGreen, grid: Grid, dt: float, t_end: float, advection: bool = True,
-        solver: FluidSolver | None = None) -> tuple[FluidSolver, FluidState]:
+        solver: FluidSolver | None = None, init: str = "stream"
+        ) -> tuple[FluidSolver, FluidState]:
     """Integrate from the exact state at ``t = 0`` to ``t_end`` (``t_end/dt`` steps,
     which must be an integer to within 1e-9)."""
     nsteps = int(round(t_end / dt))
@@ -149,7 +182,7 @@ def run(tg: TaylorGreen, grid: Grid, dt: float, t_end: float, advection: bool = 
         raise ValueError(f"t_end={t_end} is not a multiple of dt={dt}")
     if solver is None:
         solver = FluidSolver(grid, tg.nu, Boundaries(grid), advection=advection)
-    s = tg.state(grid, 0.0, dt, solver.B)
+    s = tg.state(grid, 0.0, dt, solver.B, init)
     for _ in range(nsteps):
         solver.step(s, dt)
     return solver, s

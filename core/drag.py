@@ -125,6 +125,7 @@ def terminal_velocity_estimate(radius: float, rho_p: float, rho_f: float, mu: fl
     weight = (rho_p - rho_f) * gravity * math.pi * radius**2
     v_inertial = math.sqrt(2.0 * weight / (rho_f * 2.0 * radius))
     v_hi = v_inertial if lam == 0.0 else min(v_inertial, weight / (mu * lam))
+    v_hi *= 1.0 + 1e-9  # both are exact upper bounds; the margin absorbs their round-off
 
     def residual(v: float) -> float:
         return drag_force(v, radius, rho_f, mu, half_width) - weight

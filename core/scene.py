@@ -365,10 +365,10 @@ _RUN = Table("run", Run, True, "Time stepping and stopping.", (
     Key("after_rebound", _F, 0.0, lo=0.0,
         doc="extra simulated time after the contact ends, in units of the contact duration"),
     Key("steady_tol", _F, 1e-6, lo=0.0, hi=1.0, lo_open=True, hi_open=True,
-        doc="relative change per unit time of the velocity field below which the flow is "
-            "steady"),
+        doc='with stop = "steady": the relative change of the velocity field (as the solver '
+            "measures it) below which the flow counts as steady"),
     Key("max_steps", _I, 10_000_000, lo=1, doc="refuse to take more steps than this"),
-    _pos("wall_time_limit", "stop (cleanly, with a checkpoint) after this wall time", "s",
+    _pos("wall_time_limit", "stop the run after this wall-clock time (none if absent)", "s",
          None),
 ))
 
@@ -944,17 +944,9 @@ def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact
                    "max_cells if the machine has the memory")
     if contact is None or body is None:
         return
-    eta_r = contact.eta * body.radius
     if grid.kind == "rebound":
-        if grid.gap_cells < MIN_GAP_CELLS:
-            err.append(f"[grid] gap_cells = {grid.gap_cells}: the contact cut-off eta R = "
-                       f"{eta_r:.6g} m needs at least {MIN_GAP_CELLS} cells across it "
-                       f"({GAP_CELLS_ADVISED} advised, the seed's resolution)")
-        elif grid.gap_cells < GAP_CELLS_ADVISED:
-            warn.append(f"[grid] gap_cells = {grid.gap_cells}: fewer than {GAP_CELLS_ADVISED} "
-                        f"cells across eta R (the seed's resolution); the lubrication film is "
-                        "under-resolved")
-        return
+        return  # gap_cells: see _check_gap_cells
+    eta_r = contact.eta * body.radius
     h = wall_spacing(grid, dom, body, contact)
     cells = eta_r / h
     key = "ny" if grid.kind == "uniform" else "y_bands"
@@ -969,6 +961,18 @@ def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact
     elif cells < GAP_CELLS_ADVISED:
         warn.append(f"[grid] {key}: only {cells:.3g} cells across eta R = {eta_r:.6g} m at the "
                     f"bottom wall ({GAP_CELLS_ADVISED} advised)")
+
+
+def _check_gap_cells(grid: GridSpec, err: list[str], warn: list[str]) -> None:
+    """kind = "rebound": gap_cells cells across eta R (needs nothing but the grid)."""
+    if grid.gap_cells < MIN_GAP_CELLS:
+        err.append(f"[grid] gap_cells = {grid.gap_cells}: the contact cut-off eta R needs at "
+                   f"least {MIN_GAP_CELLS} cells across it ({GAP_CELLS_ADVISED} advised, the "
+                   "seed's resolution)")
+    elif grid.gap_cells < GAP_CELLS_ADVISED:
+        warn.append(f"[grid] gap_cells = {grid.gap_cells}: fewer than {GAP_CELLS_ADVISED} "
+                    "cells across eta R (the seed's resolution); the lubrication film is "
+                    "under-resolved")
 
 
 def _coarsen_hint(kind: str) -> str:
@@ -1077,6 +1081,8 @@ def parse_scene(data: Mapping[str, Any], source: str | None = None) -> Scene:
         _check_contact(contact, body, dom, err, warn)
     if grid is not None and dom is not None and not (contact_given and contact is None):
         _check_grid(grid, dom, body, contact, err, warn)
+    if grid is not None and grid.kind == "rebound" and contact_given:
+        _check_gap_cells(grid, err, warn)
     if objs["fluid"] is not None:
         _check_fluid(objs["fluid"], body, dom, err)
     if objs["run"] is not None:
@@ -1165,7 +1171,7 @@ def reference_markdown() -> str:
             if k.when:
                 sel, opts = k.when
                 doc += f" *(only with {sel} = {' or '.join(_show(o) for o in opts)})*"
-            allowed = k.allowed().replace("|", "\\|")
+            allowed, doc = (t.replace("|", "\\|") for t in (k.allowed(), doc))
             out.append(f"| `{k.name}` | {allowed} | {_default_text(k)} | {k.unit} | {doc} |")
     return "\n".join(out) + "\n"
 

@@ -1,0 +1,790 @@
+"""Scene format (core/scene.py) and the Stokes-number targeting (core/drag.py).
+
+Presets load and mean what they say; the canonical dict round-trips (dict and TOML) with the
+same hash; the hash follows values, not key order; bad scenes of every kind raise exactly one
+SceneError naming the offending key(s) (never another exception); the drag estimate
+reproduces Faxen's lambda(k) at Re -> 0 and White's correlation at Re >> 1; the St targeting
+round-trips to 1e-8.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from core import drag
+from core.scene import (
+    GAP_CELLS_ADVISED,
+    MIN_GAP_CELLS,
+    README_BEGIN,
+    README_END,
+    TABLES,
+    Scene,
+    SceneError,
+    build_grid,
+    dump_toml,
+    grid_shape,
+    load_scene,
+    parse_scene,
+    reference_markdown,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = ROOT / "scenes"
+PRESETS = sorted(SCENES.glob("*.toml"))
+FAST = settings(max_examples=60, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+
+
+def _load(name: str) -> Scene:
+    return load_scene(SCENES / f"{name}.toml")
+
+
+BASES = {n: _load(n).to_dict() for n in
+         ("seed-rebound-quick", "settling-channel", "stokes-cylinder-wall")}
+# a permissive scene (no symmetry line, all dofs, walls everywhere) so that every value can move
+BASES["free-box"] = parse_scene({
+    "name": "free-box",
+    "domain": {"x_min": 0.0, "x_max": 0.04, "y_min": 0.0, "y_max": 0.04},
+    "grid": {"kind": "uniform", "nx": 40, "ny": 40},
+    "fluid": {"density": 1000.0, "viscosity": 0.01},
+    "body": {"radius": 0.002, "density": 2000.0, "x": 0.02, "y": 0.02,
+             "dofs": ["x", "y", "rotation"], "velocity": [0.01, 0.0]},
+    "run": {"t_end": 1.0, "dt": 1e-3, "dt_max": 1e-2, "wall_time_limit": 60.0},
+    "output": {"snapshot_times": [0.5]},
+}).to_dict()
+
+
+def _raises(d) -> SceneError:
+    """parse_scene(d) must raise SceneError (any other exception fails the test)."""
+    with pytest.raises(SceneError) as info:
+        parse_scene(d, source="bad.toml")
+    return info.value
+
+
+# --- presets ----------------------------------------------------------------------------------
+
+def test_all_four_presets_exist():
+    assert {p.stem for p in PRESETS} >= {"seed-rebound", "seed-rebound-quick",
+                                         "stokes-cylinder-wall", "settling-channel"}
+
+
+@pytest.mark.parametrize("path", PRESETS, ids=lambda p: p.stem)
+def test_preset_loads_and_its_grid_size_is_exact(path):
+    s = load_scene(path)
+    assert s.name == path.stem and s.source == str(path)
+    g = build_grid(s)  # the closed-form count used by max_cells is the built grid's
+    assert g.shape == grid_shape(s) and g.n_cells <= s.grid.max_cells
+    assert g.x.faces[0] == s.domain.x_min and g.x.faces[-1] == s.domain.x_max
+    assert g.y.faces[0] == s.domain.y_min and g.y.faces[-1] == s.domain.y_max
+
+
+def test_seed_preset_is_the_seed_scene():
+    s = _load("seed-rebound")
+    R = s.body.radius
+    assert R == 1e-3
+    d = s.domain
+    assert (d.x_min, d.x_max, d.y_min, d.y_max) == (0.0, 20 * R, 0.0, 100 * R)
+    assert (d.left, d.right, d.bottom, d.top) == ("symmetry", "wall", "wall", "wall")
+    assert s.body.y == pytest.approx(90 * R) and s.body.x == 0.0
+    assert s.body.dofs == ("y",) and s.body.velocity == (0.0, 0.0)
+    assert s.body_symmetry_sides == ("left",)
+    assert s.body.density / s.fluid.density == 8.0
+    assert s.contact.eta == 0.01 and s.contact.alpha == 1.0 and s.contact.youngs_modulus == 3e9
+    assert s.run.stop == "rebound" and s.warnings == ()
+    # density ratio 8: rho* = 9 rho_f, so St = Re exactly (C_M = 1), and St hits the target
+    mu, v = s.fluid_viscosity, s.estimated_terminal_velocity
+    st_ = drag.stokes_number(R, s.body.density, s.fluid.density, mu, v)
+    assert st_ == pytest.approx(40.0, rel=1e-8)
+    assert drag.reynolds_number(R, s.fluid.density, mu, v) == pytest.approx(st_, rel=1e-12)
+    assert s.confinement_half_width == 20 * R
+    # the seed's resolution: 20 cells across eta R at the wall, 30 per diameter on the path
+    g = build_grid(s)
+    dy = g.y.widths
+    assert dy[0] == pytest.approx(0.01 * R / 20, rel=1e-9)
+    assert int((g.y.faces[1:] <= 0.01 * R * (1 + 1e-9)).sum()) == 20
+    k = int(g.y.faces.searchsorted(45 * R))
+    assert dy[k] == pytest.approx(2 * R / 30, rel=1e-9)
+    assert g.y.max_ratio <= 1.1 + 1e-9 and g.x.max_ratio <= 1.1 + 1e-9
+
+
+def test_quick_preset_is_coarse_and_warns():
+    s, full = _load("seed-rebound-quick"), _load("seed-rebound")
+    assert s.grid.cells_per_diameter == 15 and s.grid.gap_cells == 10
+    assert s.body.y == pytest.approx(30 * s.body.radius)
+    assert s.domain.y_max == pytest.approx(40 * s.body.radius)
+    assert any("gap_cells = 10" in w for w in s.warnings)
+    assert s.n_cells < full.n_cells / 5
+    assert s.fluid == full.fluid and s.contact == full.contact
+
+
+def test_settling_channel_preset_is_low_re_and_faxen_limited():
+    s = _load("settling-channel")
+    assert s.contact is None and s.run.stop == "t_end" and s.body.dofs == ("y",)
+    assert (s.domain.left, s.domain.right) == ("symmetry", "wall")
+    R, v, mu = s.body.radius, s.estimated_terminal_velocity, s.fluid_viscosity
+    assert drag.reynolds_number(R, s.fluid.density, mu, v) <= 0.1
+    lam = drag.faxen_lambda(R / s.confinement_half_width)
+    weight = (s.body.density - s.fluid.density) * s.fluid.gravity * math.pi * R**2
+    assert v == pytest.approx(weight / (mu * lam), rel=1e-12)
+
+
+def test_stokes_preset():
+    s = _load("stokes-cylinder-wall")
+    assert s.fluid.model == "stokes" and s.body.motion == "prescribed"
+    assert s.body.frozen_position is True and s.run.stop == "steady"
+    assert s.body.velocity[1] < 0 and s.body_symmetry_sides == ("left",)
+    gap = s.body.y - s.body.radius
+    assert gap / s.grid.y_bands[0][2] >= 20 - 1e-9  # the gap is resolved by >= 20 cells
+
+
+def test_readme_key_reference_is_generated_from_the_table():
+    text = (SCENES / "README.md").read_text()
+    start, end = text.index(README_BEGIN) + len(README_BEGIN), text.index(README_END)
+    assert text[start:end].strip() == reference_markdown().strip()
+
+
+# --- canonical form, round trips, hash --------------------------------------------------------
+
+@pytest.mark.parametrize("path", PRESETS, ids=lambda p: p.stem)
+def test_round_trip_dict_and_toml(path, tmp_path):
+    s = load_scene(path)
+    again = parse_scene(s.to_dict())
+    assert again == s and again.hash() == s.hash() and again.to_dict() == s.to_dict()
+    f = tmp_path / "scene.toml"
+    f.write_text(s.to_toml())
+    assert load_scene(f) == s and load_scene(f).hash() == s.hash()
+
+
+def _leaves(d, prefix=()):
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _leaves(v, (*prefix, k))
+        else:
+            yield (*prefix, k), v
+
+
+def _set(d, path, value):
+    d = copy.deepcopy(d)
+    node = d
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = value
+    return d
+
+
+def _nudged(v, path=()):
+    spec = TABLES[path[0]].key(path[1]) if len(path) == 2 else None
+    if spec is not None and spec.choices and isinstance(v, str):
+        return next(c for c in spec.choices if c != v) if len(spec.choices) > 1 else None
+    if spec is not None and spec.type == "strs":
+        return ["y", "x"] if v != ["x", "y"] else ["y"]
+    if isinstance(v, bool):
+        return not v
+    if isinstance(v, float):
+        up = v * (1 + 1e-6) if v != 0 else 1e-7
+        return up if spec is None or spec.hi is None or up <= spec.hi else v * (1 - 1e-6)
+    if isinstance(v, int):
+        return v + 1
+    if isinstance(v, str):
+        return v + "x"
+    if isinstance(v, list) and v and isinstance(v[0], list):  # bands: change the first h
+        return [[*v[0][:2], _nudged(v[0][2])], *v[1:]]
+    if isinstance(v, list):
+        return [_nudged(v[0]), *v[1:]] if v else [1.0]
+    return None
+
+
+def _get(d, path):
+    for k in path:
+        d = d[k]
+    return d
+
+
+def _valid_nudges():
+    """(base, path, nudged dict) for every leaf whose nudged value is still a valid scene."""
+    out = []
+    for name, d in BASES.items():
+        for path, v in _leaves(d):
+            new = _nudged(v, path)
+            if new is None:
+                continue
+            try:
+                parse_scene(_set(d, path, new))
+            except SceneError:
+                continue
+            out.append((name, path, _set(d, path, new)))
+    return out
+
+
+NUDGES = _valid_nudges()
+
+
+@pytest.mark.parametrize("name,path,changed", NUDGES,
+                         ids=[f"{n}-{'.'.join(p)}" for n, p, _ in NUDGES])
+def test_hash_changes_with_every_value(name, path, changed):
+    base = parse_scene(BASES[name])
+    s = parse_scene(changed)
+    assert s.hash() != base.hash() and s != base
+
+
+def test_every_changeable_key_is_covered_by_the_hash_test():
+    covered = {path for _, path, _ in NUDGES}
+    every = {(t.name, k.name) for t in TABLES.values() for k in t.keys}
+    single_choice = {("body", "shape"), ("contact", "model"), ("contact", "wall")}
+    assert every - covered - single_choice == {("grid", "kind")}  # kind: see with_overrides
+    assert {("name",), ("description",)} <= covered
+
+
+def test_hash_ignores_source_and_warnings_and_int_vs_float():
+    s = _load("seed-rebound-quick")
+    d = s.to_dict()
+    d["domain"]["x_min"] = 0  # int where a float is expected: same value, same scene
+    t = parse_scene(d)
+    assert t.source is None and s.warnings and t == s and t.hash() == s.hash()
+    assert isinstance(t.domain.x_min, float)
+
+
+@FAST
+@given(st.sampled_from(sorted(BASES)), st.randoms(use_true_random=False))
+def test_hash_does_not_depend_on_key_order(name, rnd):
+    d = BASES[name]
+
+    def shuffled(x):
+        if not isinstance(x, dict):
+            return x
+        items = list(x.items())
+        rnd.shuffle(items)
+        return {k: shuffled(v) for k, v in items}
+
+    e = shuffled(d)
+    assert parse_scene(e) == parse_scene(d) and parse_scene(e).hash() == parse_scene(d).hash()
+
+
+@st.composite
+def valid_scenes(draw):
+    """Random valid scenes (uniform grids, optional contact, both viscosity modes)."""
+    R = draw(st.floats(1e-4, 1e-2))
+    sym = draw(st.booleans())
+    width = R * draw(st.floats(8, 40))
+    height = R * draw(st.floats(10, 100))
+    x = 0.0 if sym else width / 2
+    y = R * draw(st.floats(1.5, height / R - 1.5))
+    rho_f = draw(st.floats(500, 2000))
+    d = {
+        "name": draw(st.from_regex(r"[a-z][a-z0-9_-]{0,20}", fullmatch=True)),
+        "description": draw(st.text(max_size=30)),
+        "domain": {"x_min": 0.0, "x_max": width, "y_min": 0.0, "y_max": height,
+                   "left": "symmetry" if sym else "wall"},
+        "grid": {"kind": "uniform", "nx": draw(st.integers(2, 200)),
+                 "ny": draw(st.integers(2, 500))},
+        "fluid": {"density": rho_f},
+        "body": {"radius": R, "density": rho_f * draw(st.floats(1.2, 10)), "x": x, "y": y,
+                 "dofs": ["y"] if sym else draw(st.sampled_from([["x", "y"], ["rotation", "y"],
+                                                                 ["y", "x", "rotation"]]))},
+        "run": {"t_end": draw(st.floats(0.01, 10)), "cfl": draw(st.floats(0.05, 1.5))},
+        "output": {"snapshot_times": draw(st.lists(st.floats(0, 10), max_size=4))},
+    }
+    if draw(st.booleans()):
+        d["fluid"]["viscosity"] = draw(st.floats(1e-4, 1.0))
+    else:
+        d["fluid"]["target_stokes"] = draw(st.floats(0.5, 500))
+    if draw(st.booleans()):
+        eta = draw(st.floats(0.01, 0.5))
+        d["contact"] = {"eta": eta, "youngs_modulus": 1e9}
+        d["grid"]["ny"] = max(d["grid"]["ny"], math.ceil(25 * height / (eta * R)))
+        d["grid"]["max_cells"] = 10**9
+        assume(d["grid"]["ny"] <= 20000)
+    return d
+
+
+@FAST
+@given(valid_scenes())
+def test_random_valid_scenes_round_trip(d):
+    s = parse_scene(d)
+    assert parse_scene(s.to_dict()) == s and parse_scene(s.to_dict()).hash() == s.hash()
+    assert parse_scene(__import__("tomllib").loads(s.to_toml())) == s
+    assert s.fluid_viscosity > 0
+
+
+# --- bad scenes: one SceneError naming the key ------------------------------------------------
+
+def _key_sites():
+    """(base, table, key) of every valued key in the bases."""
+    for name, d in BASES.items():
+        for path, _v in _leaves(d):
+            if len(path) == 2:
+                yield name, path[0], path[1]
+
+
+SITES = list(_key_sites())
+
+
+def _wrong_type(ktype: str):
+    text, ints, bools = st.text(max_size=8), st.integers(-10**6, 10**6), st.booleans()
+    floats = st.floats(allow_nan=False, allow_infinity=False)
+    tables = st.dictionaries(st.text(max_size=3), ints, max_size=2)
+    return {
+        "float": st.one_of(text, bools, st.lists(floats, max_size=2), tables),
+        "int": st.one_of(floats, text, bools, st.lists(ints, max_size=2)),
+        "str": st.one_of(ints, floats, bools, st.lists(text, max_size=2), tables),
+        "bool": st.one_of(ints, text, floats),
+        "vec2": st.one_of(text, ints, st.lists(floats, min_size=3, max_size=4),
+                          st.lists(text, min_size=2, max_size=2)),
+        "floats": st.one_of(text, ints, st.lists(text, min_size=1, max_size=2)),
+        "strs": st.one_of(text, ints, st.lists(ints, min_size=1, max_size=2)),
+        "bands": st.one_of(text, ints, st.lists(floats, min_size=1, max_size=3)),
+    }[ktype]
+
+
+@FAST
+@given(st.data())
+def test_wrong_types_are_refused_naming_the_key(data):
+    name, table, key = data.draw(st.sampled_from(SITES))
+    spec = TABLES[table].key(key)
+    value = data.draw(_wrong_type(spec.type))
+    e = _raises(_set(BASES[name], (table, key), value))
+    assert f"[{table}] {key}" in str(e)
+
+
+@FAST
+@given(st.data())
+def test_missing_required_keys_are_refused_naming_the_key(data):
+    name, table, key = data.draw(st.sampled_from(
+        [s for s in SITES if TABLES[s[1]].key(s[2]).required or TABLES[s[1]].key(s[2]).group]))
+    d = copy.deepcopy(BASES[name])
+    del d[table][key]
+    e = _raises(d)
+    line = next(ln for ln in e.errors if ln.startswith(f"[{table}] "))
+    if TABLES[table].key(key).group:  # "[fluid] viscosity / target_stokes: give exactly one"
+        assert key in line.split(":")[0] and "exactly one" in line
+    else:
+        assert line.startswith(f"[{table}] {key}: required key missing")
+
+
+@pytest.mark.parametrize("what", ["name", "domain", "grid", "fluid", "body", "run"])
+def test_missing_required_tables_and_name(what):
+    d = copy.deepcopy(BASES["settling-channel"])
+    del d[what]
+    e = _raises(d)
+    assert (what if what == "name" else f"[{what}]") in str(e) and "missing" in str(e)
+
+
+IDENT = st.from_regex(r"[a-z][a-z_]{2,14}", fullmatch=True)
+
+
+@FAST
+@given(st.sampled_from(sorted(BASES)), st.sampled_from([*TABLES, None]), IDENT)
+def test_unknown_keys_are_refused_and_list_the_allowed_keys(name, table, word):
+    d = copy.deepcopy(BASES[name])
+    if table is None:
+        assume(word not in d and word not in TABLES and word not in ("name", "description"))
+        d[word] = 1.0
+        e = _raises(d)
+        assert f"[{word}]: unknown" in str(e) and "allowed top-level" in str(e)
+        return
+    tbl = TABLES[table]
+    assume(word not in [k.name for k in tbl.keys])
+    d.setdefault(table, {"eta": 0.1, "youngs_modulus": 1e9} if table == "contact" else {})
+    d[table][word] = 1.0
+    e = _raises(d)
+    msg = str(e)
+    assert f"[{table}] {word}: unknown key" in msg
+    line = next(ln for ln in e.errors if ln.startswith(f"[{table}] {word}:"))
+    assert "allowed: " + ", ".join(k.name for k in tbl.keys) in line
+
+
+def _typos(word: str):
+    out = {word[:i] + word[i + 1:] for i in range(len(word))}  # deletions
+    out |= {word[:i] + word[i] + word[i:] for i in range(len(word))}  # doubled letters
+    out |= {word[:i] + word[i + 1] + word[i] + word[i + 2:] for i in range(len(word) - 1)}
+    return sorted(out - {word})
+
+
+@FAST
+@given(st.data())
+def test_unknown_keys_with_a_close_match_suggest_it(data):
+    name, table, key = data.draw(st.sampled_from([s for s in SITES if len(s[2]) >= 4]))
+    allowed = [k.name for k in TABLES[table].keys]
+    typo = data.draw(st.sampled_from([t for t in _typos(key) if t not in allowed]))
+    d = copy.deepcopy(BASES[name])
+    d[table][typo] = d[table].pop(key)
+    e = _raises(d)
+    line = next(ln for ln in e.errors if ln.startswith(f"[{table}] {typo}:"))
+    m = re.search(r"did you mean '([^']+)'\?", line)
+    assert m and m.group(1) in allowed
+
+
+@pytest.mark.parametrize("table,typo,meant", [
+    ("fluid", "viscosty", "viscosity"), ("body", "radus", "radius"),
+    ("grid", "cells_per_diametre", "cells_per_diameter"), ("run", "tend", "t_end"),
+    ("contact", "youngs_modulous", "youngs_modulus"), (None, "bodi", "body"),
+])
+def test_typical_typos(table, typo, meant):
+    d = copy.deepcopy(BASES["seed-rebound-quick"])
+    (d if table is None else d[table])[typo] = 1.0
+    assert f"did you mean '{meant}'?" in str(_raises(d))
+
+
+def test_typos_in_values_suggest_the_allowed_value():
+    d = _set(BASES["settling-channel"], ("body", "motion"), "prescibed")
+    assert 'did you mean "prescribed"?' in str(_raises(d))
+
+
+POSITIVE = [("fluid", "density"), ("fluid", "viscosity"), ("fluid", "target_stokes"),
+            ("body", "radius"), ("body", "density"), ("contact", "eta"),
+            ("contact", "youngs_modulus"), ("contact", "alpha"), ("run", "t_end"),
+            ("run", "cfl"), ("run", "body_cfl"), ("run", "dt"), ("run", "dt_max"),
+            ("run", "wall_time_limit"), ("contact", "dry_restitution")]
+
+
+@FAST
+@given(st.sampled_from(POSITIVE),
+       st.one_of(st.floats(max_value=0.0, allow_nan=False, allow_infinity=False),
+                 st.integers(-10**9, 0)))
+def test_zero_or_negative_physical_values_are_refused(site, value):
+    table, key = site
+    d = copy.deepcopy(BASES["seed-rebound-quick"])
+    d[table][key] = value
+    e = _raises(d)
+    assert f"[{table}] {key} = " in str(e) and "out of range" in str(e)
+
+
+FLOAT_SITES = [s for s in SITES if TABLES[s[1]].key(s[2]).type == "float"]
+
+
+@FAST
+@given(st.sampled_from(FLOAT_SITES), st.sampled_from([math.nan, math.inf, -math.inf]),
+       st.sampled_from(["scalar", "vector", "times", "band"]))
+def test_nan_and_inf_are_refused_everywhere(site, bad, where):
+    name, table, key = site
+    if where == "scalar":
+        d, named = _set(BASES[name], (table, key), bad), f"[{table}] {key}"
+    elif where == "vector":
+        d, named = _set(BASES[name], ("body", "velocity"), [0.0, bad]), "[body] velocity"
+    elif where == "times":
+        d, named = _set(BASES[name], ("output", "snapshot_times"), [0.1, bad]), \
+            "[output] snapshot_times"
+    else:
+        d = _set(BASES["stokes-cylinder-wall"], ("grid", "x_bands"), [[0.0, bad, 0.001]])
+        named = "[grid] x_bands"
+    e = _raises(d)
+    assert named in str(e) and ("NaN" in str(e) or "finite" in str(e))
+
+
+@FAST
+@given(st.integers(2, 20000), st.integers(2, 20000))
+def test_huge_grids_are_refused_with_count_and_memory(nx, ny):
+    assume(nx * ny > 4_000_000)
+    d = _set(BASES["settling-channel"], ("grid",), {"kind": "uniform", "nx": nx, "ny": ny})
+    e = _raises(d)
+    assert "[grid] max_cells" in str(e) and f"{nx * ny:_} cells" in str(e)
+    assert "bytes per cell" in str(e) and re.search(r"about [\d.]+ [kMGT]B", str(e))
+
+
+@FAST
+@given(st.integers(4, 1000))
+def test_banded_and_rebound_grids_are_counted_before_building(max_cells):
+    for name in ("seed-rebound-quick", "stokes-cylinder-wall"):
+        n = parse_scene(BASES[name]).n_cells
+        d = _set(BASES[name], ("grid", "max_cells"), max_cells)
+        if n > max_cells:
+            assert f"= {n:_} cells" in str(_raises(d))
+        else:
+            parse_scene(d)
+
+
+def test_absurd_band_spacing_is_refused_without_building():
+    d = _set(BASES["stokes-cylinder-wall"], ("grid", "y_bands"), [[0.0, 0.1, 1e-12]])
+    e = _raises(d)  # 1e11 cells: a closed-form count, nothing allocated
+    assert "[grid] max_cells" in str(e)
+
+
+@FAST
+@given(st.sampled_from(sorted(BASES)), st.sampled_from(["x", "y"]),
+       st.floats(-3, 3), st.booleans())
+def test_bodies_outside_the_domain_or_overlapping_a_side_are_refused(name, ax, f, outside):
+    d = copy.deepcopy(BASES[name])
+    dom, R = d["domain"], d["body"]["radius"]
+    lo, hi = dom[f"{ax}_min"], dom[f"{ax}_max"]
+    if outside:  # beyond an edge
+        value = hi + R * (1e-3 + abs(f)) if f >= 0 else lo - R * (1e-3 + abs(f))
+    else:  # closer than R to the wall (bottom, top, right) or across the symmetry line
+        frac = min(abs(f) / 3, 0.999) * 0.999 + 1e-3
+        value = hi - frac * R if (ax == "x" or f >= 0) else lo + frac * R
+    d["body"][ax] = value
+    e = _raises(d)
+    msg = str(e)
+    assert f"[body] {ax}" in msg or "[body] x, y" in msg
+    assert ("outside the domain" in msg or "overlaps the wall" in msg or "crosses" in msg)
+
+
+@pytest.mark.parametrize("gap_cells", range(1, MIN_GAP_CELLS))
+def test_rebound_grid_with_too_few_gap_cells_is_refused(gap_cells):
+    e = _raises(_set(BASES["seed-rebound-quick"], ("grid", "gap_cells"), gap_cells))
+    assert f"[grid] gap_cells = {gap_cells}" in str(e) and f"at least {MIN_GAP_CELLS}" in str(e)
+
+
+@pytest.mark.parametrize("gap_cells", [MIN_GAP_CELLS, GAP_CELLS_ADVISED - 1, GAP_CELLS_ADVISED])
+def test_rebound_grid_gap_cells_accepted_warned_below_advised(gap_cells):
+    s = parse_scene(_set(BASES["seed-rebound-quick"], ("grid", "gap_cells"), gap_cells))
+    assert any("gap_cells" in w for w in s.warnings) == (gap_cells < GAP_CELLS_ADVISED)
+
+
+@FAST
+@given(st.integers(2, 20000), st.floats(0.001, 0.5))
+def test_under_resolved_gap_on_other_grids_is_refused(ny, eta):
+    d = copy.deepcopy(BASES["settling-channel"])
+    d["contact"] = {"eta": eta, "youngs_modulus": 1e9}
+    d["grid"] = {"kind": "uniform", "nx": 2, "ny": ny, "max_cells": 10**9}
+    cells = eta * d["body"]["radius"] / (d["domain"]["y_max"] / ny)
+    if cells >= MIN_GAP_CELLS * (1 + 1e-9):
+        s = parse_scene(d)
+        assert any("cells across eta R" in w for w in s.warnings) == (cells < GAP_CELLS_ADVISED)
+        return
+    assume(cells < MIN_GAP_CELLS * (1 - 1e-9))
+    msg = str(_raises(d))
+    assert "[grid] ny / [contact] eta" in msg and 'kind = "rebound"' in msg
+    need = math.ceil(MIN_GAP_CELLS * d["domain"]["y_max"] / (eta * d["body"]["radius"]) - 1e-9)
+    assert f"ny >= {need:_}" in msg
+
+
+def test_under_resolved_gap_on_a_banded_grid_is_refused():
+    d = copy.deepcopy(BASES["stokes-cylinder-wall"])
+    d["body"].update(motion="free", y=0.05)
+    del d["body"]["frozen_position"]
+    d["contact"] = {"eta": 0.01, "youngs_modulus": 1e9}
+    msg = str(_raises(d))
+    assert "[grid] y_bands / [contact] eta" in msg and "at least 4" in msg
+
+
+@pytest.mark.parametrize("name", ["seed-rebound-quick", "settling-channel"])
+def test_both_or_neither_viscosity_and_target_stokes_are_refused(name):
+    d = copy.deepcopy(BASES[name])
+    d["fluid"].update(viscosity=0.01, target_stokes=10.0)
+    msg = str(_raises(d))
+    assert "[fluid] viscosity / target_stokes" in msg and "viscosity and target_stokes given" in msg
+    del d["fluid"]["viscosity"], d["fluid"]["target_stokes"]
+    assert "none given" in str(_raises(d))
+
+
+def test_a_scene_with_several_errors_reports_all_of_them(tmp_path):
+    f = tmp_path / "broken.toml"
+    text = (SCENES / "seed-rebound-quick.toml").read_text()
+    text = text.replace("density = 1000.0", "density = -1000.0")  # fluid density
+    text = text.replace("radius = 0.001", "radius = 0.001\nradus = 2")  # unknown, close match
+    text = text.replace("alpha = 1.0", "alpha = true")  # wrong type
+    text = text.replace("t_end = 0.5 ", "t_end = nan ")  # NaN
+    text = text.replace('stop = "rebound"', 'stop = "rebond"')  # bad value
+    text = text.replace("x_max = 0.02 ", "#")  # missing
+    text += "\n[extra]\nfoo = 1\n"  # unknown table
+    f.write_text(text)
+    with pytest.raises(SceneError) as info:
+        load_scene(f)
+    e = info.value
+    expected = ["[fluid] density", "[body] radus", "[contact] alpha", "[run] t_end",
+                "[run] stop", "[domain] x_max", "[extra]"]
+    assert len(e.errors) == len(expected)
+    for key in expected:
+        assert sum(key in ln for ln in e.errors) == 1, key
+    lines = str(e).splitlines()
+    assert len(lines) == 1 + len(expected) and all(ln.startswith(f"{f}: ") for ln in lines)
+    assert f"({len(expected)} errors)" in lines[0]
+
+
+def test_toml_syntax_errors_and_unreadable_files_become_scene_errors(tmp_path):
+    f = tmp_path / "syntax.toml"
+    f.write_text('name = "x"\n[domain]\nx_min = 0.0\nx_max = = 1\n')
+    with pytest.raises(SceneError, match=r"TOML syntax error.*line 4"):
+        load_scene(f)
+    with pytest.raises(SceneError, match="cannot read"):
+        load_scene(tmp_path / "missing.toml")
+    g = tmp_path / "latin1.toml"
+    g.write_bytes(b'name = "\xe9"\n')
+    with pytest.raises(SceneError, match="UTF-8"):
+        load_scene(g)
+    with pytest.raises(SceneError, match="expected a table"):
+        parse_scene([1, 2])  # type: ignore[arg-type]
+
+
+JSONISH = st.recursive(
+    st.one_of(st.none(), st.booleans(), st.integers(), st.floats(), st.text(max_size=6)),
+    lambda ch: st.one_of(st.lists(ch, max_size=3), st.dictionaries(st.text(max_size=4), ch,
+                                                                   max_size=3)),
+    max_leaves=6)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from(sorted(BASES)), st.data(), JSONISH)
+def test_fuzzed_scenes_give_a_scene_or_a_scene_error_never_another_exception(name, data, v):
+    base = BASES[name]
+    paths = [p for p, _ in _leaves(base)] + [(t,) for t in TABLES] + [("name",)]
+    path = data.draw(st.sampled_from(paths))
+    d = _set(base, path, v) if path[0] in base or len(path) == 1 else base
+    try:
+        s = parse_scene(d)
+    except SceneError as e:
+        assert e.errors and all(isinstance(x, str) for x in e.errors)
+    else:
+        assert parse_scene(s.to_dict()) == s
+
+
+@FAST
+@given(JSONISH)
+def test_arbitrary_top_level_data_gives_a_scene_error(v):
+    with pytest.raises(SceneError):
+        parse_scene(v if isinstance(v, dict) else {"name": "x", "domain": v})
+
+
+# --- consistency checks between tables --------------------------------------------------------
+
+def test_body_on_a_symmetry_line_may_only_move_along_it():
+    d = copy.deepcopy(BASES["seed-rebound-quick"])
+    d["body"]["dofs"] = ["x", "y", "rotation"]
+    d["body"]["velocity"] = [0.1, 0.0]
+    d["body"]["angular_velocity"] = 1.0
+    e = _raises(d)
+    assert len(e.errors) == 3
+    assert 'only ["y"] may be a dof (not x, rotation)' in e.errors[0]
+
+
+def test_other_cross_checks():
+    q = BASES["seed-rebound-quick"]
+    assert "periodic must be on both sides" in str(_raises(_set(q, ("domain", "right"),
+                                                                  "periodic")))
+    assert 'needs [domain] bottom = "wall"' in str(_raises(_set(q, ("domain", "bottom"),
+                                                                  "symmetry")))
+    assert "tangential velocity needs" in str(_raises(_set(q, ("domain", "left_velocity"), 1.0)))
+    assert "must be > x_min" in str(_raises(_set(q, ("domain", "x_max"), -1.0)))
+    assert "needs a [contact] table" in str(_raises({k: v for k, v in q.items()
+                                                     if k != "contact"}))
+    assert "not used with kind" in str(_raises(_set(q, ("grid", "nx"), 10)))
+    assert "larger than dt_max" in str(_raises(_set(_set(q, ("run", "dt"), 1e-3),
+                                                    ("run", "dt_max"), 1e-4)))
+    assert "needs a settling body" in str(_raises(_set(q, ("body", "density"), 500.0)))
+    s = parse_scene(_set(q, ("body", "y"), 0.001 + 5e-6))  # gap 0.5 eta R: hard case
+    assert any("released in contact" in w for w in s.warnings)
+    s = parse_scene(_set(q, ("output", "snapshot_times"), [0.3, 0.1, 0.1, 9.0]))
+    assert s.output.snapshot_times == (0.1, 0.3, 9.0)
+    assert any("never reached" in w for w in s.warnings)
+    bad_bands = _set(BASES["stokes-cylinder-wall"], ("grid", "x_bands"), [[0.01, 0.02, 0.001]])
+    assert "must start at x_min" in str(_raises(bad_bands))
+    c = _set(BASES["stokes-cylinder-wall"], ("body", "motion"), "free")
+    assert "not used with motion" in str(_raises(c))
+
+
+# --- with_overrides -----------------------------------------------------------------------------
+
+def test_with_overrides_for_sweeps():
+    s = _load("seed-rebound")
+    t = s.with_overrides(**{"fluid.target_stokes": 100, "contact.alpha": 4})
+    assert t.fluid.target_stokes == 100.0 and t.contact.alpha == 4.0 and t.hash() != s.hash()
+    assert t.fluid_viscosity < s.fluid_viscosity and t.grid == s.grid
+    assert s.with_overrides(**{"fluid.target_stokes": 40.0}) == s
+    u = s.with_overrides(**{"fluid.viscosity": 0.01})  # replaces target_stokes
+    assert u.fluid.viscosity == 0.01 and u.fluid.target_stokes is None
+    v = _load("stokes-cylinder-wall").with_overrides(
+        **{"grid.kind": "uniform", "grid.nx": 40, "grid.ny": 40, "body.motion": "fixed",
+           "body.velocity": [0.0, 0.0]})
+    assert v.grid.ratio is None and v.grid.nx == 40 and v.body.frozen_position is None
+    with pytest.raises(SceneError, match=r"\[contact\] alpha"):
+        s.with_overrides(**{"contact.alpha": -1})
+    with pytest.raises(SceneError, match="did you mean 'contact'"):
+        s.with_overrides(**{"contakt.alpha": 2})
+    x = s.with_overrides(contact=None, **{"run.stop": "t_end", "grid.kind": "uniform",
+                                          "grid.nx": 20, "grid.ny": 100})
+    assert x.contact is None
+
+
+# --- drag estimate and St targeting -------------------------------------------------------------
+
+def _faxen_reference(k):
+    """VERIFICATION.md: lambda = 4 pi / (ln(1/k) - 0.9157 + 1.7244 k^2 - 1.7302 k^4
+    + 2.4056 k^6 - 4.5913 k^8)."""
+    return 4 * math.pi / (math.log(1 / k) - 0.9157 + 1.7244 * k**2 - 1.7302 * k**4
+                          + 2.4056 * k**6 - 4.5913 * k**8)
+
+
+@pytest.mark.parametrize("k,lam", [(0.05, 6.028966), (0.1, 8.950671), (0.2, 16.53279),
+                                   (0.3, 29.16263)])
+def test_faxen_lambda_values(k, lam):
+    assert drag.faxen_lambda(k) == pytest.approx(_faxen_reference(k), rel=1e-14)
+    assert drag.faxen_lambda(k) == pytest.approx(lam, rel=2e-6)
+
+
+@pytest.mark.parametrize("k", [0.02, 0.05, 0.1, 0.2, 0.3])
+def test_terminal_velocity_reproduces_faxen_at_tiny_re(k):
+    R, rho_p, rho_f, g = 1e-3, 1100.0, 1000.0, 9.81
+    mu = 50.0  # Re ~ 1e-7
+    v = drag.terminal_velocity_estimate(R, rho_p, rho_f, mu, g, R / k)
+    weight = (rho_p - rho_f) * g * math.pi * R**2
+    assert drag.reynolds_number(R, rho_f, mu, v) < 1e-5
+    assert weight / (mu * v) == pytest.approx(_faxen_reference(k), rel=1e-12)
+
+
+def test_terminal_velocity_follows_white_at_high_re_and_blend_is_max():
+    R, rho_p, rho_f, g, mu = 1e-3, 8000.0, 1000.0, 9.81, 1e-4
+    v = drag.terminal_velocity_estimate(R, rho_p, rho_f, mu, g, math.inf)
+    re = drag.reynolds_number(R, rho_f, mu, v)
+    assert re > 1000
+    weight = (rho_p - rho_f) * g * math.pi * R**2
+    assert 0.5 * rho_f * v**2 * 2 * R * drag.white_drag_coefficient(re) == pytest.approx(
+        weight, rel=1e-12)
+    for vv in (1e-6, 1e-3, 0.1, 1.0):
+        f_s = mu * vv * drag.faxen_lambda(0.05)
+        f_i = 0.5 * rho_f * vv**2 * 2 * R * drag.white_drag_coefficient(
+            drag.reynolds_number(R, rho_f, mu, vv))
+        assert drag.drag_force(vv, R, rho_f, mu, 20 * R) == pytest.approx(max(f_s, f_i),
+                                                                           rel=1e-12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0.05, 2000), st.floats(1e-4, 1e-2), st.floats(1.05, 20),
+       st.floats(0.01, 0.4), st.floats(0.0, 1.0))
+def test_st_targeting_round_trips(target, R, ratio, k, C_M):
+    rho_f = 1000.0
+    mu = drag.viscosity_for_stokes(target, R, ratio * rho_f, rho_f, 9.81, R / k, C_M)
+    v = drag.terminal_velocity_estimate(R, ratio * rho_f, rho_f, mu, 9.81, R / k)
+    assert drag.stokes_number(R, ratio * rho_f, rho_f, mu, v, C_M) == pytest.approx(
+        target, rel=1e-8)
+
+
+@FAST
+@given(st.floats(1e-4, 1.0), st.floats(1.01, 10))
+def test_st_decreases_with_viscosity(mu, factor):
+    def st_(m):
+        v = drag.terminal_velocity_estimate(1e-3, 8000, 1000, m, 9.81, 0.02)
+        return drag.stokes_number(1e-3, 8000, 1000, m, v)
+    assert st_(mu * factor) < st_(mu)
+
+
+def test_drag_errors_are_clear_value_errors():
+    with pytest.raises(ValueError, match="does not settle"):
+        drag.terminal_velocity_estimate(1e-3, 900, 1000, 0.01, 9.81, 0.02)
+    with pytest.raises(ValueError, match="Faxen"):
+        drag.terminal_velocity_estimate(1e-3, 8000, 1000, 0.01, 9.81, 1.5e-3)
+    with pytest.raises(ValueError, match="not reachable"):
+        drag.viscosity_for_stokes(1e30, 1e-3, 8000, 1000, 9.81, 0.02)
+    with pytest.raises(ValueError, match="mu"):
+        drag.terminal_velocity_estimate(1e-3, 8000, 1000, math.nan, 9.81, 0.02)
+
+
+def test_scene_viscosity_from_target_stokes_matches_drag_module():
+    s = _load("seed-rebound")
+    for target in (1.0, 10.0, 100.0, 500.0):
+        t = s.with_overrides(**{"fluid.target_stokes": target})
+        mu = drag.viscosity_for_stokes(target, 1e-3, 8000.0, 1000.0, 9.81, 0.02)
+        assert t.fluid_viscosity == mu
+        v = t.estimated_terminal_velocity
+        assert drag.stokes_number(1e-3, 8000.0, 1000.0, mu, v) == pytest.approx(target, 1e-8)
+
+
+def test_dump_toml_escapes_strings():
+    d = {"name": "x", "description": 'quote " back \\ tab \t del \x7f nl \n ü 🙂'}
+    assert __import__("tomllib").loads(dump_toml(d)) == d

@@ -1,0 +1,133 @@
+"""taylor-green-time: temporal order of the AB2/Crank-Nicolson projection stepper.
+
+Problem. The Taylor-Green vortex (``verification/taylor_green.py``), ``k = 1``,
+``nu = 0.05``, Navier-Stokes with advection, ``t`` from 0 to ``T = 2``, on a fixed grid,
+with the time step halved from level to level. Two grids: the periodic box with uniform
+cells (where the discrete operators of the projection commute) and the symmetry box
+``[pi/2, 3 pi/2]^2`` with the smooth mapping ``beta = 0.3`` (where they do not). The initial
+velocity is discretely divergence-free (stream function at the cell corners), the initial
+pressure the exact ``p(-dt/2)``.
+
+Reference. Temporal errors are measured against a run with ``dt_min / 32`` on the same
+grid (the spatial error, the same for every ``dt``, cancels). For a second-order scheme the
+measured error is ``C (dt^2 - dt_ref^2)``, which biases the finest pairwise order by
+``log2((4 - 1/1024) / (1 - 1/1024)) - 2 = 0.001``. The error against the exact solution is
+reported too: it is dominated by the spatial error of the grid (the last column of
+T-TGV-2 hardly changes with ``dt``), which is why the reference is a fine-``dt`` run.
+
+Check. Velocity error in the max norm at ``T``; ``observed_order`` = slope fitted over the
+finest three ``dt``, >= 1.9 on both grids.
+
+Also reported (not checked): the same study on the stretched grid with the velocity
+initialized by point samples of the exact field. Their discrete divergence is ``O(h^2)``;
+the first projection removes it, but the advection term of step 0 (computed from the
+non-solenoidal field) stays in the Adams-Bashforth history, a velocity error
+``O(dt h^2)``: the order drops toward 1 as ``dt`` falls. On the uniform periodic grid the
+point samples are exactly solenoidal and nothing happens. Initial data must be discretely
+divergence-free (or projected) for second order in time.
+
+Table T-TGV-2 (grid, initialization, dt, steps, error vs reference, pairwise rate, error vs
+exact). Figure ``taylor_green_time``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from verification.case import register
+from verification.convergence import convergence_figure, fitted_order, pairwise_orders
+from verification.taylor_green import TaylorGreen, periodic_box, run, symmetry_box, velocity_error
+
+GRIDS = {
+    "periodic-uniform": lambda n: periodic_box(n, beta=0.0),
+    "symmetry-mapped": lambda n: symmetry_box(n, beta=0.3),
+}
+
+PARAMS = {
+    "quick": {"n": 32, "nu": 0.05, "t_end": 2.0, "ref_factor": 32,
+              "dts": {"periodic-uniform": [0.2, 0.1, 0.05, 0.025],
+                      "symmetry-mapped": [0.1, 0.05, 0.025, 0.0125]},
+              "point_init_grid": "symmetry-mapped"},
+    "full": {"n": 64, "nu": 0.05, "t_end": 2.0, "ref_factor": 32,
+             "dts": {"periodic-uniform": [0.1, 0.05, 0.025, 0.0125, 0.00625],
+                     "symmetry-mapped": [0.05, 0.025, 0.0125, 0.00625, 0.003125]},
+             "point_init_grid": "symmetry-mapped"},
+}
+
+
+def _diff(a, b, solver) -> float:
+    return float(max(np.max(np.abs(a.u[solver.su] - b.u[solver.su])),
+                     np.max(np.abs(a.v[solver.sv] - b.v[solver.sv]))))
+
+
+def study(tg, grid, dts, t_end, ref_factor, init):
+    t0 = time.perf_counter()
+    ref_dt = min(dts) / ref_factor
+    solver_r, s_ref = run(tg, grid, ref_dt, t_end, init=init)
+    out = {"ref_dt": ref_dt, "ref_exact": velocity_error(tg, solver_r, s_ref), "e": [],
+           "e_exact": []}
+    for dt in dts:
+        solver, s = run(tg, grid, dt, t_end, init=init)
+        out["e"].append(_diff(s, s_ref, solver))
+        out["e_exact"].append(velocity_error(tg, solver, s))
+    out["wall"] = time.perf_counter() - t0
+    return out
+
+
+@register(
+    "taylor-green-time",
+    title="Temporal order of the AB2/CN projection stepper (Taylor-Green, fixed grid)",
+    reference="fine-dt run on the same grid (dt_min/32); exact Taylor-Green decay reported",
+    params=PARAMS,
+    headline="observed_order",
+    tolerances={"observed_order": (0.01, 0.0)},
+)
+def run_case(ctx):
+    P = ctx.params
+    tg = TaylorGreen(nu=P["nu"])
+    n, t_end = P["n"], P["t_end"]
+    rows, errs, hs = [], {}, {}
+    orders = {}
+    studies = [(g, "stream") for g in P["dts"]]
+    if P.get("point_init_grid"):
+        studies.append((P["point_init_grid"], "point"))
+    for gname, init in studies:
+        grid = GRIDS[gname](n)
+        dts = P["dts"][gname]
+        r = study(tg, grid, dts, t_end, P["ref_factor"], init)
+        rates = pairwise_orders(dts, r["e"])
+        fit = fitted_order(dts, r["e"])
+        label = f"{gname} {n}x{n}, {init} init"
+        for i, dt in enumerate(dts):
+            rows.append([gname, f"{n}x{n}", init, dt, int(round(t_end / dt)), r["e"][i],
+                         "-" if i == 0 else f"{rates[i - 1]:.3f}", r["e_exact"][i]])
+        rows.append([gname, f"{n}x{n}", init, r["ref_dt"], int(round(t_end / r["ref_dt"])),
+                     "(reference)", "-", r["ref_exact"]])
+        errs[label], hs[label] = r["e"], dts
+        if init == "stream":
+            orders[gname] = fit.slope
+            ctx.metric(f"observed_order_{gname}", fit.slope)
+            ctx.metric(f"finest_error_{gname}", r["e"][-1])
+            ctx.metric(f"spatial_error_{gname}", r["ref_exact"])
+            ctx.check(f"observed_order_{gname}", fit.slope, ">=", 1.9)
+        else:
+            ctx.metric(f"observed_order_point_init_{gname}", fit.slope)
+            ctx.metric(f"last_pairwise_order_point_init_{gname}", float(rates[-1]))
+            ctx.note(
+                f"Point-sampled initial velocity on {gname}: fitted order {fit.slope:.3f}, "
+                f"last pairwise {rates[-1]:.3f} (discretely solenoidal init: "
+                f"{orders.get(gname, float('nan')):.3f}). The O(h^2) initial divergence "
+                "leaves an O(dt h^2) error through the AB2 history of the advection term; "
+                "the stepper does not project its initial data.")
+    ctx.metric("observed_order", min(orders.values()))
+    ctx.table("T-TGV-2", f"Taylor-Green temporal convergence, nu={P['nu']:g}, T={t_end:g}: "
+              "max-norm velocity error against a dt_min/"
+              f"{P['ref_factor']} run on the same grid, and against the exact solution",
+              ["grid", "cells", "initial velocity", "dt", "steps", "error vs reference",
+               "rate", "error vs exact"], rows, float_format="{:.4g}")
+    fig = convergence_figure(next(iter(hs.values())), errs, h_by_label=hs,
+                             title="taylor-green-time: error vs fine-dt reference",
+                             xlabel="dt", ylabel="max |u - u_ref|")
+    ctx.figure("taylor_green_time", fig)

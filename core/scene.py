@@ -222,7 +222,8 @@ class Key:
     def range_text(self) -> str:
         lo, hi = self.lo, self.hi
         if lo is not None and hi is not None:
-            return f"in {'(' if self.lo_open else '['}{_num(lo)}, {_num(hi)}{')' if self.hi_open else ']'}"
+            left, right = "([" [not self.lo_open], ")]" [not self.hi_open]
+            return f"in {left}{_num(lo)}, {_num(hi)}{right}"
         if lo is not None:
             return f"{'>' if self.lo_open else '>='} {_num(lo)}"
         if hi is not None:
@@ -269,8 +270,8 @@ _DOMAIN = Table("domain", Domain, True, "The rectangle and its four sides.", (
           doc=f"kind of the {s} side; periodic needs the opposite side periodic too")
       for s in SIDES),
     *(Key(f"{s}_velocity", _F, 0.0, unit="m/s",
-          doc=f"tangential velocity of the {s} wall (along {'+y' if s in ('left', 'right') else '+x'}); "
-              "nonzero only on a wall")
+          doc=f"tangential velocity of the {s} wall (along "
+              f"{'+y' if s in ('left', 'right') else '+x'}); nonzero only on a wall")
       for s in SIDES),
 ))
 
@@ -930,12 +931,20 @@ def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact
     if grid.kind == "rebound" and (body is None or contact is None):
         return
     (nx, px), (ny, py) = _axis_counts(grid, dom, body, contact)
+    if grid.kind == "banded":
+        h_last = {"x": grid.x_bands[-1][2], "y": grid.y_bands[-1][2]}
+    elif grid.kind == "rebound":  # both axes end with the body band's cells
+        h_last = dict.fromkeys("xy", 2.0 * body.radius / grid.cells_per_diameter)
+    else:
+        h_last = dict.fromkeys("xy", math.inf)
     for ax, pos, hi in (("x", px, dom.x_max), ("y", py, dom.y_max)):
-        if grid.kind != "uniform" and pos > hi + 1e-9 * (hi - (dom.x_min if ax == "x" else dom.y_min)):
+        # core/grid.py shrinks the last cell to end on the boundary: allow down to half a cell
+        if pos > hi + 0.5 * h_last[ax]:
             keys = f"{ax}_bands" if grid.kind == "banded" else "kind"
             err.append(f"[grid] {keys}: the bands, with the geometric transitions between them "
                        f"(ratio {grid.ratio!r}), end at {ax} = {pos:.6g}, beyond {ax}_max = "
-                       f"{hi!r}; shorten a band or reduce the stretching distance")
+                       f"{hi!r} by more than half a cell; shorten a band or leave more room "
+                       "for the stretching")
     n = nx * ny
     if n > grid.max_cells:
         err.append(f"[grid] max_cells = {grid.max_cells:_}: the grid has {nx:_} x {ny:_} = "
@@ -995,8 +1004,8 @@ def _check_fluid(fluid: Fluid, body: Body | None, dom: Domain | None, err: list[
     st = fluid.target_stokes
     if body.density <= fluid.density or fluid.gravity <= 0:
         err.append(f"[fluid] target_stokes = {st!r}: needs a settling body ([body] density "
-                   f"{body.density!r} > [fluid] density {fluid.density!r} and gravity > 0); "
-                   "give [fluid] viscosity instead")
+                   f"= {body.density!r} must exceed [fluid] density = {fluid.density!r}, and "
+                   f"gravity = {fluid.gravity!r} must be > 0); give [fluid] viscosity instead")
         return
     try:
         _viscosity_from_stokes(fluid, body, dom)

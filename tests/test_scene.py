@@ -788,3 +788,55 @@ def test_scene_viscosity_from_target_stokes_matches_drag_module():
 def test_dump_toml_escapes_strings():
     d = {"name": "x", "description": 'quote " back \\ tab \t del \x7f nl \n ü 🙂'}
     assert __import__("tomllib").loads(dump_toml(d)) == d
+
+
+def test_readme_worked_example_loads_and_its_variant_is_refused_as_documented(tmp_path):
+    text = (SCENES / "README.md").read_text()
+    example = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    s = parse_scene(__import__("tomllib").loads(example))
+    assert s.warnings == () and s.body.dofs == ("x", "y", "rotation")
+    f = tmp_path / "box.toml"
+    f.write_text(example.replace(
+        "y_bands = [[0.0, 0.0001, 0.0000025], [0.0001, 0.07, 0.0002]]",
+        "y_bands = [[0.0, 0.07, 0.0002]]"))
+    with pytest.raises(SceneError) as info:
+        load_scene(f)
+    documented = text.split("box.toml: invalid scene (1 error):\n", 1)[1].split("\n", 1)[0]
+    assert str(info.value).splitlines()[1] == documented.replace("box.toml", str(f), 1)
+
+
+@st.composite
+def band_lists(draw):
+    """1-3 increasing bands on [0, 1], the first at 0, h >= 1e-3 (small enough to build)."""
+    cuts = [0.0, *sorted(draw(st.lists(st.floats(0.01, 0.99), min_size=1, max_size=5,
+                                       unique=True)))]
+    bands = []
+    for i in range(0, len(cuts) - 1, 2):
+        s, e = cuts[i], cuts[i + 1]
+        h = max(draw(st.floats(0.01, 1.0)) * (e - s), 1e-3)
+        if h <= e - s:
+            bands.append([s, e, h])
+    return bands if bands and bands[0][0] == 0.0 else [[0.0, 0.5, 0.01]]
+
+
+@settings(max_examples=80, deadline=None)
+@given(band_lists(), band_lists(), st.floats(1.01, 1.5))
+def test_closed_form_cell_count_equals_the_built_banded_grid(xb, yb, ratio):
+    d = copy.deepcopy(BASES["free-box"])
+    d["domain"].update(x_max=1.0, y_max=1.0)
+    d["body"].update(radius=0.05, x=0.5, y=0.5)
+    d["grid"] = {"kind": "banded", "x_bands": xb, "y_bands": yb, "ratio": ratio}
+    try:
+        s = parse_scene(d)
+    except SceneError as e:
+        assert all("beyond" in ln for ln in e.errors), e.errors
+        return
+    assert build_grid(s).shape == grid_shape(s)
+
+
+def test_bands_that_overshoot_the_domain_are_refused():
+    base = BASES["stokes-cylinder-wall"]
+    ok = parse_scene(_set(base, ("grid", "y_bands"), [[0, 0.1, 0.00025], [0.15, 0.2, 0.001]]))
+    assert build_grid(ok).shape == grid_shape(ok)  # last cell shrunk to ~half: accepted
+    e = _raises(_set(base, ("grid", "y_bands"), [[0, 0.1, 0.00025], [0.14, 0.2, 0.01]]))
+    assert "[grid] y_bands: the bands, with the geometric transitions" in str(e)

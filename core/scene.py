@@ -863,22 +863,28 @@ def _check_body(body: Body, dom: Domain, err: list[str]) -> None:
         else:
             err.append(f"[body] {ax} = {getattr(body, ax)!r}: body crosses the periodic side "
                        f"at {where}; bodies across periodic sides are not supported")
+    locked: dict[str, str] = {}  # velocity component -> why it must be 0
     for s in on_line:
-        normal = "x" if s in ("left", "right") else "y"
-        tangential = "y" if normal == "x" else "x"
+        normal, tangential = ("x", "y") if s in ("left", "right") else ("y", "x")
+        why = f"the centre lies on the {s} symmetry line"
+        locked.setdefault(normal, why)
+        locked.setdefault("rotation", why)
         if body.motion == "free":
             bad = [d for d in body.dofs if d != tangential]
             if bad:
-                err.append(f"[body] dofs = {list(body.dofs)!r}: the centre lies on the {s} "
-                           f"symmetry line, so only [\"{tangential}\"] may be a dof "
-                           f"(not {', '.join(bad)})")
-        u = body.velocity[0 if normal == "x" else 1]
-        if u != 0.0:
-            err.append(f"[body] velocity = {list(body.velocity)!r}: the centre lies on the {s} "
-                       f"symmetry line, the {normal} velocity must be 0")
-        if body.angular_velocity != 0.0:
-            err.append(f"[body] angular_velocity = {body.angular_velocity!r}: the centre lies "
-                       f"on the {s} symmetry line, the body cannot rotate")
+                err.append(f"[body] dofs = {list(body.dofs)!r}: {why}, so only "
+                           f"[\"{tangential}\"] may be a dof (not {', '.join(bad)})")
+    for dof in DOF_NAMES:
+        if body.motion == "fixed":
+            locked.setdefault(dof, 'a body with motion = "fixed" is at rest')
+        elif body.motion == "free" and dof not in body.dofs:
+            locked.setdefault(dof, f'"{dof}" is not in dofs')
+    for dof, why in locked.items():
+        if dof == "rotation" and body.angular_velocity != 0.0:
+            err.append(f"[body] angular_velocity = {body.angular_velocity!r}: must be 0 ({why})")
+        elif dof != "rotation" and body.velocity["xy".index(dof)] != 0.0:
+            err.append(f"[body] velocity = {list(body.velocity)!r}: the {dof} velocity must "
+                       f"be 0 ({why})")
 
 
 def _check_contact(c: Contact, body: Body | None, dom: Domain | None,

@@ -654,6 +654,17 @@ def test_body_on_a_symmetry_line_may_only_move_along_it():
     assert 'only ["y"] may be a dof (not x, rotation)' in e.errors[0]
 
 
+def test_initial_velocity_of_locked_components_must_be_zero():
+    fb = BASES["free-box"]
+    e = _raises(_set(_set(fb, ("body", "dofs"), ["y"]), ("body", "angular_velocity"), 2.0))
+    assert len(e.errors) == 2  # u = 0.01 along the locked x, and the rotation
+    assert '("x" is not in dofs)' in e.errors[0] and '("rotation" is not' in e.errors[1]
+    e = _raises(_set(fb, ("body", "motion"), "fixed"))
+    assert e.errors == ['[body] velocity = [0.01, 0.0]: the x velocity must be 0 (a body with '
+                        'motion = "fixed" is at rest)']
+    parse_scene(_set(fb, ("body", "motion"), "prescribed"))  # any constant velocity
+
+
 def test_other_cross_checks():
     q = BASES["seed-rebound-quick"]
     assert "periodic must be on both sides" in str(_raises(_set(q, ("domain", "right"),

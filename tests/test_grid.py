@@ -1,0 +1,177 @@
+"""MAC grid builders: the seed preset, the banded builder, the padded geometry, bad inputs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from core.grid import Axis, Grid, banded_axis, rebound_grid, seed_grid, uniform_axis, uniform_grid
+
+TINY = 1e-9
+
+
+# --- seed preset ------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def seed():
+    return seed_grid()
+
+
+def test_seed_domain_and_boundaries(seed):
+    assert seed.x.faces[0] == 0.0 and seed.x.faces[-1] == 20.0
+    assert seed.y.faces[0] == 0.0 and seed.y.faces[-1] == 100.0
+    assert (seed.x.lo, seed.x.hi, seed.y.lo, seed.y.hi) == ("symmetry", "wall", "wall", "wall")
+    assert seed.shape == (94, 1460)
+
+
+def test_seed_twenty_cells_across_the_cutoff(seed):
+    # eta R = 0.01 R: exactly 20 cells lie below it, each 5e-4 R wide
+    below = seed.y.faces[1:] <= 0.01 + 1e-12
+    assert np.count_nonzero(below) == 20
+    np.testing.assert_allclose(seed.y.widths[:20], 0.01 / 20, rtol=1e-12)
+    assert seed.y.faces[20] == pytest.approx(0.01, abs=1e-12)
+
+
+def test_seed_thirty_cells_per_diameter_on_the_fall_path(seed):
+    # y: uniform D/30 from about R to the release height + 1.5 R (the fall path)
+    c, w = seed.y.centres, seed.y.widths
+    path = (c > 1.0) & (c < 91.5)
+    np.testing.assert_allclose(2.0 / w[path], 30.0, rtol=1e-9)
+    # x: at least 30 cells per diameter across the disc (|x| < 1.5 R), and exactly 30 in the
+    # uniform band next to its edge
+    xc, xw = seed.x.centres, seed.x.widths
+    assert np.all(xw[xc < 1.5] <= 2.0 / 30.0 * (1 + TINY))
+    band = (xc > 0.9) & (xc < 1.5)
+    np.testing.assert_allclose(2.0 / xw[band], 30.0, rtol=1e-9)
+    # lubrication neck |x| < 0.3 R: 100 cells per radius
+    np.testing.assert_allclose(xw[xc < 0.3], 0.01, rtol=1e-12)
+
+
+def test_seed_stretching_ratio_bounded(seed):
+    assert seed.x.max_ratio <= 1.1 + TINY
+    assert seed.y.max_ratio <= 1.1 + TINY
+
+
+def test_rebound_grid_scales_with_radius():
+    g1, g2 = seed_grid(radius=1.0), seed_grid(radius=0.003)
+    assert g1.shape == g2.shape
+    np.testing.assert_allclose(g2.x.faces, 0.003 * g1.x.faces, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(g2.y.faces, 0.003 * g1.y.faces, rtol=1e-9, atol=1e-15)
+
+
+def test_rebound_grid_resolution_knobs():
+    g = rebound_grid(1.0, 0.1, 20.0, 100.0, 90.0, cells_per_diameter=15.0, gap_cells=10)
+    assert np.count_nonzero(g.y.faces[1:] <= 0.1 + 1e-12) == 10
+    c = g.y.centres
+    np.testing.assert_allclose(2.0 / g.y.widths[(c > 2) & (c < 91)], 15.0, rtol=1e-9)
+
+
+# --- banded builder ---------------------------------------------------------------------------
+
+
+@st.composite
+def band_specs(draw):
+    """Bands that leave the builder the room its documented guarantee needs: each band
+    starts after the geometric transition into it (about ``(h1 - h0) r / (r - 1)`` long)
+    and the tail after the last band is long enough for widths that grow (at least
+    ``3/(r - 1) + 10`` cells; shorter tails hit the bug recorded below)."""
+    ratio = draw(st.floats(1.02, 1.3))
+    h0 = draw(st.floats(1e-3, 1e-2))
+    nb = draw(st.integers(1, 3))
+    bands, start, h = [], 0.0, h0
+    for k in range(nb):
+        if k:
+            h_new = h * draw(st.floats(1.0, 20.0))
+            start += (h_new - h) * ratio / (ratio - 1.0) + h_new
+            h = h_new
+        length = h * draw(st.integers(1, 40))
+        bands.append((start, start + length, h))
+        start += length
+    hi = start + h * (3.0 / (ratio - 1.0) + 10.0) * draw(st.floats(1.0, 10.0))
+    return bands, ratio, hi
+
+
+@settings(max_examples=60, deadline=None)
+@given(band_specs())
+def test_banded_lands_on_both_ends_with_bounded_ratio(spec):
+    bands, ratio, hi = spec
+    ax = banded_axis(0.0, hi, bands, ratio)
+    assert ax.faces[0] == 0.0
+    assert ax.faces[-1] == hi
+    assert np.all(np.diff(ax.faces) > 0)
+    assert ax.max_ratio <= ratio * (1 + TINY)
+    # the first band is uniform at its h
+    h0 = bands[0][2]
+    m = max(1, int(round(bands[0][1] / h0)))
+    np.testing.assert_allclose(ax.widths[:m], h0, rtol=1e-12)
+
+
+@pytest.mark.xfail(strict=True, reason="core bug: banded_axis leaves a short or shrinking "
+                   "last cell when the room after the last band is short (no error raised; "
+                   "stretching ratio 3.3 and 1.51 for ratio 1.1 and 1.02)")
+@pytest.mark.parametrize("hi,ratio", [(1.03, 1.1), (1.11, 1.02)])
+def test_banded_short_tail_keeps_ratio_or_raises(hi, ratio):
+    try:
+        ax = banded_axis(0.0, hi, [(0.0, 1.0, 0.1)], ratio)
+    except ValueError:
+        return
+    assert ax.max_ratio <= ratio * (1 + TINY)
+
+
+# --- padded geometry ---------------------------------------------------------------------------
+
+
+def test_padded_geometry_conventions():
+    ax = Axis(np.array([0.0, 1.0, 3.0, 6.0]), "symmetry", "wall")
+    np.testing.assert_allclose(ax.padded_widths(), [1, 1, 2, 3, 3])
+    np.testing.assert_allclose(ax.padded_centre_distances()[1:-1], [1, 1.5, 2.5, 3])
+    pa = Axis(np.array([0.0, 1.0, 3.0, 6.0]), "periodic", "periodic")
+    np.testing.assert_allclose(pa.padded_widths(), [3, 1, 2, 3, 1])
+    # wrapped distances: the outermost faces see the neighbours across the period
+    np.testing.assert_allclose(pa.padded_centre_distances(), [2.5, 2, 1.5, 2.5, 2, 1.5])
+    g = Grid(ax, pa)
+    assert g.shape_p == (5, 5) and g.shape_u == (6, 5) and g.shape_v == (5, 6)
+    np.testing.assert_allclose(g.cell_areas().sum(), 36.0)
+
+
+# --- bad inputs --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("faces", [[0.0, 1.0], [0.0, 1.0, 1.0], [0.0, 2.0, 1.0],
+                                   [0.0, np.nan, 1.0], [0.0, 1.0, np.inf]])
+def test_axis_rejects_bad_faces(faces):
+    with pytest.raises(ValueError):
+        Axis(np.array(faces))
+
+
+@pytest.mark.parametrize("lo,hi", [("wall", "slip"), ("periodic", "wall"), ("wall", "periodic")])
+def test_axis_rejects_bad_boundaries(lo, hi):
+    with pytest.raises(ValueError):
+        Axis(np.linspace(0, 1, 5), lo, hi)
+
+
+@pytest.mark.parametrize("args", [(1.0, 0.0, 4), (0.0, 1.0, 1), (0.0, 0.0, 4)])
+def test_uniform_axis_rejects_bad_input(args):
+    with pytest.raises(ValueError):
+        uniform_axis(*args)
+
+
+def test_uniform_grid_rejects_bad_boundary():
+    with pytest.raises(ValueError):
+        uniform_grid(4, 4, bc_x=("wall", "outflow"))
+
+
+@pytest.mark.parametrize("bands,ratio,hi", [
+    ([(0.0, 1.0, 0.1)], 1.0, 10.0),            # ratio must exceed 1
+    ([(0.0, 1.0, 0.1)], 0.9, 10.0),
+    ([(0.0, 1.0, -0.1)], 1.1, 10.0),           # h > 0
+    ([(0.0, 0.0, 0.1)], 1.1, 10.0),            # end > start
+    ([(0.5, 1.0, 0.1)], 1.1, 10.0),            # first band starts at lo
+    ([(0.0, 20.0, 0.1)], 1.1, 10.0),           # bands beyond hi
+])
+def test_banded_rejects_bad_input(bands, ratio, hi):
+    with pytest.raises(ValueError):
+        banded_axis(0.0, hi, bands, ratio)

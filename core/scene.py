@@ -31,6 +31,8 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from core import drag
 
 # --- constants --------------------------------------------------------------------------------
@@ -412,7 +414,7 @@ def _show(v: Any) -> str:
 
 
 def _is_bool(v: Any) -> bool:
-    return isinstance(v, bool) or type(v).__name__ == "bool_"
+    return isinstance(v, (bool, np.bool_))
 
 
 def _as_float(v: Any) -> float:

@@ -851,3 +851,21 @@ def test_bands_that_overshoot_the_domain_are_refused():
     assert build_grid(ok).shape == grid_shape(ok)  # last cell shrunk to ~half: accepted
     e = _raises(_set(base, ("grid", "y_bands"), [[0, 0.1, 0.00025], [0.14, 0.2, 0.01]]))
     assert "[grid] y_bands: the bands, with the geometric transitions" in str(e)
+
+
+def test_numpy_values_are_accepted_and_scenes_pickle():
+    import pickle
+
+    import numpy as np
+
+    s = _load("settling-channel")
+    t = s.with_overrides(**{"grid.nx": np.int64(50), "fluid.viscosity": np.float64(0.3),
+                            "output.vtk": np.bool_(True)})
+    plain = s.with_overrides(**{"grid.nx": 50, "fluid.viscosity": 0.3, "output.vtk": True})
+    assert t == plain and t.hash() == plain.hash() and type(t.grid.nx) is int
+    assert "[fluid] viscosity" in str(_raises(_set(BASES["settling-channel"],
+                                                   ("fluid", "viscosity"), np.bool_(True))))
+    u = _load("seed-rebound")
+    assert u.fluid_viscosity > 0  # a cached property, pickled along
+    v = pickle.loads(pickle.dumps(u))  # sweeps ship scenes to worker processes
+    assert v == u and v.hash() == u.hash() and v.fluid_viscosity == u.fluid_viscosity

@@ -94,12 +94,33 @@ def drag_force(v: float, radius: float, rho_f: float, mu: float, half_width: flo
         return 0.0
     d = 2.0 * radius
     f_s = mu * v * faxen_lambda(radius / half_width)
-    re = rho_f * v * d / mu
-    # 0.5 rho V^2 D (1 + 10 Re^-2/3), written so that tiny V does not overflow Re^-2/3
-    f_i = 0.5 * rho_f * v * v * d + 5.0 * rho_f * v * v * d * re ** (-2.0 / 3.0)
+    # 0.5 rho V^2 D (1 + 10 Re^-2/3) with rho V^2 D Re^-2/3 = (rho D)^1/3 V^4/3 mu^2/3,
+    # which stays finite as V -> 0
+    f_i = 0.5 * rho_f * v * v * d + 5.0 * (rho_f * d) ** (1 / 3) * v ** (4 / 3) * mu ** (2 / 3)
     return max(f_s, f_i)
 
 
+def _arithmetic_as_value_error(func):
+    """Turn float trouble at absurd inputs (overflow, underflow to 0, no convergence) into
+    ValueError, and refuse a result that is not a finite positive number."""
+    import functools
+
+    @functools.wraps(func)
+    def wrapper(*args, **kw):
+        try:
+            out = func(*args, **kw)
+        except (ArithmeticError, RuntimeError) as e:  # RuntimeError: brentq did not converge
+            raise ValueError(f"{func.__name__}: inputs outside the range where the estimate "
+                             f"can be computed in floating point ({e})") from None
+        if not (math.isfinite(out) and out > 0):
+            raise ValueError(f"{func.__name__}: inputs outside the range where the estimate "
+                             f"can be computed in floating point (got {out!r})")
+        return out
+
+    return wrapper
+
+
+@_arithmetic_as_value_error
 def terminal_velocity_estimate(radius: float, rho_p: float, rho_f: float, mu: float,
                                gravity: float, half_width: float) -> float:
     """Estimated terminal settling speed (a magnitude, m/s) of a disc centred between walls
@@ -135,6 +156,7 @@ def terminal_velocity_estimate(radius: float, rho_p: float, rho_f: float, mu: fl
     return float(brentq(residual, 0.0, v_hi, xtol=1e-300, rtol=_RTOL, maxiter=500))
 
 
+@_arithmetic_as_value_error
 def viscosity_for_stokes(target_st: float, radius: float, rho_p: float, rho_f: float,
                          gravity: float, half_width: float, C_M: float = 1.0) -> float:
     """Viscosity (Pa s) at which ``St = rho* D V_t(mu) / (9 mu)`` equals ``target_st``, with
@@ -163,7 +185,7 @@ def viscosity_for_stokes(target_st: float, radius: float, rho_p: float, rho_f: f
         )
 
     def residual(log_mu: float) -> float:
-        return math.log(st_of(log_mu) / target_st)
+        return math.log(st_of(log_mu)) - math.log(target_st)
 
     log_mu = brentq(residual, lo, hi, xtol=1e-15, rtol=_RTOL, maxiter=500)
     return math.exp(log_mu)

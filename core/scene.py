@@ -670,7 +670,9 @@ class Scene:
                     sub.pop(other.name, None)
         if errors:
             raise SceneError(errors, self.source)
-        src = f"{self.source} (with overrides)" if self.source else None
+        src = self.source
+        if src and not src.endswith(" (with overrides)"):
+            src += " (with overrides)"
         return parse_scene(d, source=src)
 
     # derived quantities
@@ -702,7 +704,7 @@ class Scene:
             return drag.terminal_velocity_estimate(b.radius, b.density, f.density,
                                                    self.fluid_viscosity, f.gravity,
                                                    self.confinement_half_width)
-        except ValueError:
+        except (ValueError, ArithmeticError):
             return None
 
     @property
@@ -1017,7 +1019,7 @@ def _check_fluid(fluid: Fluid, body: Body | None, dom: Domain | None, err: list[
         return
     try:
         _viscosity_from_stokes(fluid, body, dom)
-    except ValueError as e:
+    except (ValueError, ArithmeticError) as e:
         err.append(f"[fluid] target_stokes = {st!r}: cannot solve for the viscosity ({e}); "
                    "give [fluid] viscosity instead")
 

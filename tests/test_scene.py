@@ -869,3 +869,18 @@ def test_numpy_values_are_accepted_and_scenes_pickle():
     assert u.fluid_viscosity > 0  # a cached property, pickled along
     v = pickle.loads(pickle.dumps(u))  # sweeps ship scenes to worker processes
     assert v == u and v.hash() == u.hash() and v.fluid_viscosity == u.fluid_viscosity
+
+
+@settings(max_examples=150, deadline=None)
+@given(*[st.floats(min_value=5e-324, max_value=1.7e308)] * 4, st.floats(1e-9, 1e-3))
+def test_absurd_physical_values_give_a_scene_or_a_scene_error(rho_f, rho_p, g, target, R):
+    d = copy.deepcopy(BASES["seed-rebound-quick"])
+    d["fluid"].update(density=rho_f, gravity=g, target_stokes=target)
+    d["body"].update(density=rho_p, radius=R)
+    d["grid"]["max_cells"] = 10**12
+    try:
+        s = parse_scene(d)
+    except SceneError as e:
+        assert e.errors
+    else:
+        assert s.fluid_viscosity > 0 and math.isfinite(s.fluid_viscosity)

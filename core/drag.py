@@ -25,11 +25,13 @@ unbounded drag has no linear term, the Stokes paradox, and F_I / V -> 0), F_I at
 where the walls at distance ``l >> R`` matter little. Adding them would double count the
 viscous drag at Re = O(1) (at Re = 1, k = 0.05 both give C_D ~ 11-12, the sum twice the
 truth); the maximum takes the dominant one, is continuous and increasing in V (so the force
-balance has exactly one root), and reproduces both limits exactly. Its worst error is near
-the crossover (Re ~ 1-10 for k = 0.05), where confinement and inertia both add drag: there
-F is underestimated by up to ~30 % (V_t overestimated by ~15-30 %). At the seed's Re = 40,
-White's C_D = 1.86 against ~1.5-1.6 measured for the unbounded cylinder (Tritton 1959) plus
-a few % of wall effect, so V_t is underestimated by ~5-10 %.
+balance has exactly one root), and reproduces both limits exactly. Its worst error is
+expected near the crossover (Re ~ 1.3 for k = 0.05, where 12.06/Re = 1 + 10 Re^(-2/3)):
+confinement and inertia both add drag there and the maximum keeps only one, so F may be
+underestimated by up to ~30 % (V_t overestimated by up to ~15-30 %; an estimate, not
+measured here). At the seed's Re = 40, White's C_D = 1.86 against ~1.5-1.6 measured for the
+unbounded cylinder (Tritton 1959) plus a few % of wall effect: since V_t ~ C_D^(-1/2) in
+that regime, V_t is underestimated by ~5-10 %.
 
 Terminal velocity: ``(rho_p - rho_f) g pi R^2 = F(V_t)`` solved with ``brentq`` on
 ``[0, min(V_S, V_I)]`` where ``V_S`` and ``V_I`` are the speeds at which F_S or the quadratic

@@ -1,0 +1,259 @@
+"""Stencils of ``core.operators`` and ghost filling of ``core.boundaries``: numba kernels equal
+their numpy references; the advection operator conserves kinetic energy to round-off for a
+discretely divergence-free field on any stretched grid and BC mix; the explicit Laplacians
+equal the sparse operators the implicit solvers use; divergence and gradient are adjoint;
+ghost values reproduce each boundary condition."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from core import operators as ops
+from core.boundaries import Boundaries
+from core.grid import Axis, Grid
+
+EPS = np.finfo(float).eps
+AXIS_BCS = [("wall", "wall"), ("symmetry", "wall"), ("wall", "symmetry"),
+            ("symmetry", "symmetry"), ("periodic", "periodic")]
+
+
+def random_axis(rng, n, bcs, sigma):
+    w = np.exp(rng.normal(0.0, sigma, n))
+    f = np.concatenate([[0.0], np.cumsum(w)])
+    return Axis(rng.uniform(-1, 1) + 10 ** rng.uniform(-1, 1) * f / f[-1], *bcs)
+
+
+@st.composite
+def grids(draw, max_n=20):
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    bx, by = draw(st.sampled_from(AXIS_BCS)), draw(st.sampled_from(AXIS_BCS))
+    # periodic stencils reach two faces across the seam: at least 3 cells
+    nx, ny = draw(st.integers(3, max_n)), draw(st.integers(3, max_n))
+    sigma = draw(st.floats(0.0, 1.0))
+    return Grid(random_axis(rng, nx, bx, sigma), random_axis(rng, ny, by, sigma)), rng
+
+
+def geom(grid):
+    g = grid.geometry()
+    return g["dxc"], g["dxf"], g["dyc"], g["dyf"]
+
+
+def solenoidal(grid, rng):
+    """Padded (u, v) from a random nodal stream function (zero on non-periodic sides),
+    ghosts filled: discretely divergence-free by construction."""
+    nx, ny = grid.shape
+    psi = rng.standard_normal((nx + 3, ny + 3))  # corners, padded like faces x faces
+    if grid.x.periodic:
+        psi[nx + 1] = psi[1]
+        psi[0], psi[nx + 2] = psi[nx], psi[2]
+    else:
+        psi[1], psi[nx + 1] = 0.0, 0.0
+    if grid.y.periodic:
+        psi[:, ny + 1] = psi[:, 1]
+        psi[:, 0], psi[:, ny + 2] = psi[:, ny], psi[:, 2]
+    else:
+        psi[:, 1], psi[:, ny + 1] = 0.0, 0.0
+    u = (psi[:, 1:] - psi[:, :-1]) / grid.y.padded_widths()[None, :]
+    v = -(psi[1:, :] - psi[:-1, :]) / grid.x.padded_widths()[:, None]
+    B = Boundaries(grid)
+    return B.fill_u(u), B.fill_v(v)
+
+
+# --- numba kernels against their numpy references --------------------------------------------
+
+
+@settings(max_examples=40, deadline=None)
+@given(grids())
+def test_kernels_match_numpy_references(gr):
+    grid, rng = gr
+    dxc, dxf, dyc, dyf = geom(grid)
+    u = rng.standard_normal(grid.shape_u)
+    v = rng.standard_normal(grid.shape_v)
+    p = rng.standard_normal(grid.shape_p)
+    pairs = [
+        (ops.divergence(u, v, dxc, dyc), ops.divergence_numpy(u, v, dxc, dyc)),
+        (ops.gradient_x(p, dxf), ops.gradient_x_numpy(p, dxf)),
+        (ops.gradient_y(p, dyf), ops.gradient_y_numpy(p, dyf)),
+        (ops.laplacian_u(u, dxc, dxf, dyc, dyf), ops.laplacian_u_numpy(u, dxc, dxf, dyc, dyf)),
+        (ops.laplacian_v(v, dxc, dxf, dyc, dyf), ops.laplacian_v_numpy(v, dxc, dxf, dyc, dyf)),
+        (ops.advection_u(u, v, dxc, dxf, dyc, dyf), ops.advection_u_numpy(u, v, dxc, dxf, dyc, dyf)),
+        (ops.advection_v(u, v, dxc, dxf, dyc, dyf), ops.advection_v_numpy(u, v, dxc, dxf, dyc, dyf)),
+    ]
+    for k, (a, b) in enumerate(pairs):
+        assert a.shape == b.shape, k
+        scale = np.max(np.abs(b)) + 1e-300
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * scale, err_msg=f"kernel {k}")
+
+
+# --- energy conservation of the advection operator -------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None)
+@given(grids())
+def test_advection_conserves_kinetic_energy(gr):
+    """``sum u . N(u) dV`` over the unknowns vanishes to round-off (skew-symmetry of the
+    Verstappen-Veldman form) for a discretely solenoidal field, any stretching, any BCs."""
+    grid, rng = gr
+    dxc, dxf, dyc, dyf = geom(grid)
+    u, v = solenoidal(grid, rng)
+    B = Boundaries(grid)
+    div = ops.divergence(u, v, dxc, dyc)[B.p_slices()]
+    assert np.max(np.abs(div)) <= 1e3 * EPS * (np.max(np.abs(u)) / dxc.min()
+                                               + np.max(np.abs(v)) / dyc.min())
+    au = ops.advection_u(u, v, dxc, dxf, dyc, dyf)
+    av = ops.advection_v(u, v, dxc, dxf, dyc, dyf)
+    su, sv = B.u_slices(), B.v_slices()
+    Vu = dxf[su[0], None] * dyc[None, su[1]]
+    Vv = dxc[sv[0], None] * dyf[None, sv[1]]
+    work = np.sum(u[su] * au[su] * Vu) + np.sum(v[sv] * av[sv] * Vv)
+    scale = np.sum(np.abs(u[su] * au[su]) * Vu) + np.sum(np.abs(v[sv] * av[sv]) * Vv)
+    assert abs(work) <= 1e3 * EPS * scale
+
+
+def test_advection_energy_is_not_conserved_for_a_divergent_field():
+    """Control: the cancellation above is not generic. A random (non-solenoidal) field
+    exchanges energy with the advection term at O(1) relative level."""
+    rng = np.random.default_rng(2)
+    grid = Grid(random_axis(rng, 12, ("symmetry", "wall"), 0.5),
+                random_axis(rng, 10, ("wall", "wall"), 0.5))
+    B = Boundaries(grid)
+    dxc, dxf, dyc, dyf = geom(grid)
+    u = B.fill_u(rng.standard_normal(grid.shape_u))
+    v = B.fill_v(rng.standard_normal(grid.shape_v))
+    au, av = ops.advection_u(u, v, dxc, dxf, dyc, dyf), ops.advection_v(u, v, dxc, dxf, dyc, dyf)
+    su, sv = B.u_slices(), B.v_slices()
+    Vu = dxf[su[0], None] * dyc[None, su[1]]
+    Vv = dxc[sv[0], None] * dyf[None, sv[1]]
+    work = np.sum(u[su] * au[su] * Vu) + np.sum(v[sv] * av[sv] * Vv)
+    scale = np.sum(np.abs(u[su] * au[su]) * Vu) + np.sum(np.abs(v[sv] * av[sv]) * Vv)
+    assert abs(work) > 1e-3 * scale
+
+
+# --- explicit stencils against the implicit operators ------------------------------------------
+
+
+def sparse_2d(ox, oy):
+    return (sp.kron(ox.sparse_L(), sp.identity(oy.m)) + sp.kron(sp.identity(ox.m), oy.sparse_L())).tocsr()
+
+
+@settings(max_examples=40, deadline=None)
+@given(grids())
+def test_laplacian_stencils_equal_sparse_operators(gr):
+    grid, rng = gr
+    B = Boundaries(grid)
+    dxc, dxf, dyc, dyf = geom(grid)
+    for var in "uvp":
+        if var == "u":
+            q = B.fill_u(rng.standard_normal(grid.shape_u))
+            lap = ops.laplacian_u(q, dxc, dxf, dyc, dyf)
+            sl, (ox, oy) = B.u_slices(), B.u_operators()
+        elif var == "v":
+            q = B.fill_v(rng.standard_normal(grid.shape_v))
+            lap = ops.laplacian_v(q, dxc, dxf, dyc, dyf)
+            sl, (ox, oy) = B.v_slices(), B.v_operators()
+        else:
+            # pressure: the projection's operator D G, with G zero on wall/symmetry faces
+            q = B.fill_p(rng.standard_normal(grid.shape_p))
+            gx, gy = ops.gradient_x(q, dxf), ops.gradient_y(q, dyf)
+            B.fill_u(gx)
+            B.fill_v(gy)
+            lap = ops.divergence(gx, gy, dxc, dyc)
+            sl, (ox, oy) = B.p_slices(), B.p_operators()
+        L = sparse_2d(ox, oy)
+        expect = (L @ q[sl].ravel()).reshape(q[sl].shape)
+        scale = np.max(np.abs(L).sum(axis=1)) * np.max(np.abs(q[sl]))
+        np.testing.assert_allclose(lap[sl], expect, rtol=0, atol=1e2 * EPS * scale,
+                                   err_msg=f"variable {var}")
+
+
+@settings(max_examples=30, deadline=None)
+@given(grids())
+def test_divergence_and_gradient_are_adjoint(gr):
+    """``sum_cells p (D u) A = - sum_faces (G p) u V`` for u vanishing on the boundary faces
+    (summation by parts), the property that makes the projection an orthogonal one."""
+    grid, rng = gr
+    B = Boundaries(grid)
+    dxc, dxf, dyc, dyf = geom(grid)
+    u = B.fill_u(rng.standard_normal(grid.shape_u))
+    v = B.fill_v(rng.standard_normal(grid.shape_v))
+    p = B.fill_p(rng.standard_normal(grid.shape_p))
+    sp_, su, sv = B.p_slices(), B.u_slices(), B.v_slices()
+    lhs = np.sum(p[sp_] * ops.divergence(u, v, dxc, dyc)[sp_] * grid.cell_areas())
+    Vu = dxf[su[0], None] * dyc[None, su[1]]
+    Vv = dxc[sv[0], None] * dyf[None, sv[1]]
+    rhs = -(np.sum(ops.gradient_x(p, dxf)[su] * u[su] * Vu)
+            + np.sum(ops.gradient_y(p, dyf)[sv] * v[sv] * Vv))
+    scale = np.sum(np.abs(p[sp_]) * (np.abs(u[2:-1, 1:-1]).max() + np.abs(v).max())
+                   * grid.cell_areas() / np.minimum.outer(grid.x.widths, grid.y.widths))
+    assert abs(lhs - rhs) <= 1e2 * EPS * scale
+
+
+# --- ghost filling -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("bx", AXIS_BCS)
+@pytest.mark.parametrize("by", AXIS_BCS)
+def test_ghost_filling_reproduces_each_bc(bx, by):
+    rng = np.random.default_rng(hash((bx, by)) % 2**32)
+    grid = Grid(random_axis(rng, 7, bx, 0.5), random_axis(rng, 6, by, 0.5))
+    walls = {s: float(rng.uniform(-2, 2)) for s, k in
+             (("left", bx[0]), ("right", bx[1]), ("bottom", by[0]), ("top", by[1])) if k == "wall"}
+    B = Boundaries(grid, wall_velocity=walls)
+    nx, ny = grid.shape
+    u = B.fill_u(rng.standard_normal(grid.shape_u))
+    v = B.fill_v(rng.standard_normal(grid.shape_v))
+    p = B.fill_p(rng.standard_normal(grid.shape_p))
+    J, I = slice(1, ny + 1), slice(1, nx + 1)
+    # x direction: u normal, v tangential, p Neumann or periodic
+    if grid.x.periodic:
+        np.testing.assert_array_equal(u[nx + 1], u[1])
+        np.testing.assert_array_equal(u[0], u[nx])
+        np.testing.assert_array_equal(u[nx + 2], u[2])
+        np.testing.assert_array_equal(v[0], v[nx])
+        np.testing.assert_array_equal(v[nx + 1], v[1])
+        np.testing.assert_array_equal(p[0], p[nx])
+        np.testing.assert_array_equal(p[nx + 1], p[1])
+    else:
+        # no flux through the side (corner ghosts, outside every unknown's stencil, excluded)
+        assert np.all(u[1, J] == 0) and np.all(u[nx + 1, J] == 0)
+        for side, ghost, first in (("left", 0, 1), ("right", nx + 1, nx)):
+            kind = B.kind(side)
+            if kind == "wall":  # tangential velocity on the wall = U_wall
+                np.testing.assert_allclose(0.5 * (v[ghost] + v[first]), walls[side], atol=1e-14)
+            else:  # symmetry: zero normal gradient
+                np.testing.assert_array_equal(v[ghost], v[first])
+            np.testing.assert_array_equal(p[ghost], p[first])
+    if grid.y.periodic:
+        np.testing.assert_array_equal(v[:, ny + 1], v[:, 1])
+        np.testing.assert_array_equal(v[:, 0], v[:, ny])
+        np.testing.assert_array_equal(u[:, 0], u[:, ny])
+        np.testing.assert_array_equal(u[:, ny + 1], u[:, 1])
+        np.testing.assert_array_equal(p[I, 0], p[I, ny])
+    else:
+        assert np.all(v[I, 1] == 0) and np.all(v[I, ny + 1] == 0)
+        for side, ghost, first in (("bottom", 0, 1), ("top", ny + 1, ny)):
+            if B.kind(side) == "wall":
+                np.testing.assert_allclose(0.5 * (u[:, ghost] + u[:, first]), walls[side],
+                                           atol=1e-14)
+            else:
+                np.testing.assert_array_equal(u[:, ghost], u[:, first])
+            np.testing.assert_array_equal(p[I, ghost], p[I, first])
+    # no flux through walls and symmetry planes, periodic fluxes cancel: the discrete
+    # divergence theorem gives a zero net volume source
+    dxc, _, dyc, _ = geom(grid)
+    div = ops.divergence(u, v, dxc, dyc)[I, J]
+    net = np.sum(div * grid.cell_areas())
+    assert abs(net) <= 1e-12 * np.sum(np.abs(div) * grid.cell_areas())
+
+
+def test_wall_velocity_on_a_non_wall_side_is_rejected():
+    grid = Grid(Axis(np.linspace(0, 1, 5), "symmetry", "wall"), Axis(np.linspace(0, 1, 5)))
+    with pytest.raises(ValueError):
+        Boundaries(grid, wall_velocity={"left": 1.0})
+    with pytest.raises(ValueError):
+        Boundaries(grid, wall_velocity={"middle": 1.0})
+    Boundaries(grid, wall_velocity={"left": 0.0, "top": 1.0})  # zero on symmetry is fine

@@ -23,12 +23,13 @@ Check. Error = max norm over both velocity components on the unknowns at ``T``; 
 (``verification.convergence.fitted_order``), in [1.9, 2.1] for every family. The pressure
 error (at ``T - dt/2``, area-weighted mean removed) and its order are reported.
 
-Time step. ``dt = 0.002`` on every level, so that the temporal error does not pollute the
-spatial one: the case measures the temporal error on the second-finest grid of each family
-(``|u(dt) - u(dt/2)|`` times 4/3, Richardson for a second-order scheme; to leading order it
-does not depend on the grid) and checks that it is at most 1% of the finest level's error.
-A pollution fraction ``f`` at the finest level shifts the last pairwise order by at most
-``log2(1 + f)``, 0.014 for ``f = 0.01``.
+Time step. The same ``dt`` on every level (quick: 0.005, advective CFL <= 0.3 on the
+finest 128^2 grid; full: 0.002, CFL <= 0.25 on 512^2), small enough that the temporal error
+does not pollute the spatial one: the case measures the temporal error on the second-finest
+grid of each family (``|u(dt) - u(dt/2)|`` times 4/3, Richardson for a second-order scheme;
+to leading order it does not depend on the grid) and checks that it is at most 1% of the
+finest level's error. A pollution fraction ``f`` at the finest level shifts the last
+pairwise order by at most ``log2(1 + f)``, 0.014 for ``f = 0.01``.
 
 Tables: T-TGV-1 (errors and pairwise rates per family and level), T-TGV-1-FIT (fitted
 orders). Figure: ``taylor_green_space`` (log-log errors, fitted slopes).

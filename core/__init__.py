@@ -1,0 +1,24 @@
+"""The solver under test: MAC grid, elliptic solvers, fluid stepper, immersed boundary, rigid
+body, contact, scenes, simulation driver, diagnostics and the seed's reduced-order models.
+
+Threads: the core runs single-threaded by default (BLAS and numba kernels). On a shared
+2-core machine, multithreaded BLAS on these small, skinny products is slower than one thread
+(measured: a seed-grid Poisson solve took 86 ms with 2 BLAS + 2 numba threads next to other
+jobs, 6.8 ms with one of each), and sweeps already run one process per core. Set
+``IBM_SUITE_THREADS=n`` to change it (read once, at import).
+"""
+
+import os as _os
+
+
+def set_threads(n: int) -> None:
+    """Use ``n`` threads for BLAS and the numba kernels."""
+    import numba
+    from threadpoolctl import threadpool_limits
+
+    n = max(1, int(n))
+    threadpool_limits(n)
+    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+
+
+set_threads(int(_os.environ.get("IBM_SUITE_THREADS", "1")))

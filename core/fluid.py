@@ -4,15 +4,16 @@ One step from ``t`` to ``t + dt`` (kinematic pressure ``p`` = pressure / density
 
 1. predictor, in delta form ``du = u* - u^n``::
 
-       (I - nu dt/2 L0) du = dt [ -AB2(N) - G p^(n-1/2) + nu L u^n + f^(n+1/2) ]
+       (I - theta nu dt L0) du = dt [ -AB2(N) - G p^(n-1/2) + nu L u^n + f^(n+1/2) ]
 
    Adams-Bashforth 2 for the advection ``N`` (variable-step coefficients, Euler on the
-   first step), Crank-Nicolson for viscosity (``L0``: the Laplacian with homogeneous data;
+   first step), Crank-Nicolson (``theta = 1/2``; ``theta = 1``, backward Euler, damps every
+   mode and is used to march Stokes problems to a steady state) for viscosity (``L0``: the Laplacian with homogeneous data;
    the wall data enters through ``L u^n``). Solved by fast diagonalization.
 2. an optional hook (the immersed boundary) modifies ``u*`` in place;
 3. projection: ``L phi = D u* / dt``, ``u^(n+1) = u* - dt G phi`` and the rotational
-   pressure update ``p^(n+1/2) = p^(n-1/2) + phi - (nu / 2) D u*`` (Brown, Cortez & Minion,
-   J. Comput. Phys. 2001), which keeps the pressure free of the splitting's boundary layer.
+   pressure update ``p^(n+1/2) = p^(n-1/2) + phi - theta nu D u*`` (Brown, Cortez & Minion,
+   J. Comput. Phys. 2001; ``theta nu`` in general), which keeps the pressure free of the splitting's boundary layer.
 
 A Stokes solver (``advection=False``) skips step 1's advection entirely.
 """
@@ -95,7 +96,7 @@ class StepTimings:
 class FluidSolver:
     def __init__(self, grid: Grid, nu: float, boundaries: Boundaries | None = None,
                  advection: bool = True, forcing: Forcing | None = None,
-                 timed: bool = False):
+                 timed: bool = False, theta: float = 0.5):
         if not (nu > 0 and np.isfinite(nu)):
             raise ValueError(f"kinematic viscosity must be finite and > 0 (got {nu})")
         self.grid = grid
@@ -103,6 +104,9 @@ class FluidSolver:
         self.B = boundaries or Boundaries(grid)
         self.advection = advection
         self.forcing = forcing
+        if not 0.5 <= theta <= 1.0:
+            raise ValueError(f"theta must be in [0.5, 1] (got {theta})")
+        self.theta = float(theta)  # 0.5: Crank-Nicolson; 1: backward Euler (steady marching)
         self.geom = grid.geometry()
         self.su, self.sv, self.sp = self.B.u_slices(), self.B.v_slices(), self.B.p_slices()
         self._dt_helmholtz: float | None = None
@@ -115,7 +119,7 @@ class FluidSolver:
     # --- pieces ----------------------------------------------------------------------------
     def _set_dt(self, dt: float) -> None:
         if dt != self._dt_helmholtz:
-            c = 0.5 * self.nu * dt
+            c = self.theta * self.nu * dt
             self.helm_u.set_coefficients(1.0, c)
             self.helm_v.set_coefficients(1.0, c)
             self._dt_helmholtz = dt
@@ -194,7 +198,7 @@ class FluidSolver:
         self.B.fill_p(phi)
         s.u[su] -= dt * ops.gradient_x(phi, g["dxf"])[su]
         s.v[sv] -= dt * ops.gradient_y(phi, g["dyf"])[sv]
-        s.p[sp] += phi[sp] - 0.5 * self.nu * div[sp]
+        s.p[sp] += phi[sp] - self.theta * self.nu * div[sp]
         self.B.fill_u(s.u)
         self.B.fill_v(s.v)
         self.B.fill_p(s.p)

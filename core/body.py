@@ -1,0 +1,214 @@
+"""Rigid disc: degrees of freedom, motion modes, and an exact piecewise integrator.
+
+Per unit length: ``m dU/dt = F_h + (m - rho_f A) g + F_c`` and ``I dOmega/dt = T_h`` with
+``m = rho_p pi R^2``, ``I = m R^2 / 2``. Over one step the external force (hydrodynamic +
+buoyant weight) is held constant; the motion is then integrated *exactly*:
+
+- free flight: constant acceleration;
+- contact (wall-normal ``y`` only): a damped harmonic oscillator with constant forcing,
+  solved in closed form, its onset and end located inside the step (the quadratic root of
+  the free flight, and the root of the oscillation found by bracketing and ``brentq``).
+
+So the only time-discretization error of a contact comes from how the caller evaluates the
+external force (the fluid coupling), which is what ``contact-oscillator`` measures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.optimize import brentq
+
+from core.contact import SpringContact
+
+MOTIONS = ("free", "prescribed", "fixed")
+DOFS = ("x", "y", "rotation")
+
+
+@dataclass(frozen=True)
+class BodyState:
+    t: float
+    x: float
+    y: float
+    theta: float
+    u: float
+    v: float
+    omega: float
+    in_contact: bool = False
+    k_n: float = 0.0  # stiffness of the current contact
+    c_n: float = 0.0  # dashpot of the current contact
+
+
+@dataclass(frozen=True)
+class ContactEvent:
+    kind: str  # "onset" | "end"
+    t: float
+    y: float
+    v: float
+    k_n: float = 0.0
+    t_h: float = 0.0
+
+
+@dataclass
+class RigidDisc:
+    radius: float
+    density: float
+    rho_f: float
+    gravity: float = 9.81
+    motion: str = "free"
+    dofs: tuple[str, ...] = ("y",)
+    contact: SpringContact | None = None
+    events: list[ContactEvent] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.motion not in MOTIONS:
+            raise ValueError(f"body motion {self.motion!r}: allowed {MOTIONS}")
+        bad = [d for d in self.dofs if d not in DOFS]
+        if bad:
+            raise ValueError(f"body dofs {bad}: allowed {DOFS}")
+        for name in ("radius", "density", "rho_f"):
+            val = getattr(self, name)
+            if not (math.isfinite(val) and val > 0):
+                raise ValueError(f"body {name} = {val!r} must be finite and > 0")
+
+    @property
+    def area(self) -> float:
+        return math.pi * self.radius**2
+
+    @property
+    def mass(self) -> float:
+        return self.density * self.area
+
+    @property
+    def inertia(self) -> float:
+        return 0.5 * self.mass * self.radius**2
+
+    @property
+    def buoyant_weight(self) -> float:
+        """``(m - rho_f A) g`` along -y (N/m)."""
+        return (self.density - self.rho_f) * self.area * self.gravity
+
+    # ------------------------------------------------------------------------------------
+    def advance(self, s: BodyState, dt: float, force: np.ndarray,
+                record: bool = True) -> BodyState:
+        """State after ``dt`` under the hydrodynamic ``force = (Fx, Fy, T)`` held constant.
+
+        ``record=False`` is a prediction: contact events are not stored.
+        """
+        if self.motion == "fixed":
+            return replace(s, t=s.t + dt, u=0.0, v=0.0, omega=0.0)
+        if self.motion == "prescribed":
+            return replace(s, t=s.t + dt, x=s.x + s.u * dt, y=s.y + s.v * dt,
+                           theta=s.theta + s.omega * dt)
+        m = self.mass
+        x, u = s.x, s.u
+        if "x" in self.dofs:
+            ax = force[0] / m
+            x, u = s.x + s.u * dt + 0.5 * ax * dt * dt, s.u + ax * dt
+        theta, om = s.theta, s.omega
+        if "rotation" in self.dofs:
+            al = force[2] / self.inertia
+            theta, om = s.theta + s.omega * dt + 0.5 * al * dt * dt, s.omega + al * dt
+        y, v, state = s.y, s.v, s
+        if "y" in self.dofs:
+            fy = force[1] - self.buoyant_weight
+            y, v, state = self._advance_y(s, dt, fy, record)
+        return replace(state, t=s.t + dt, x=x, u=u, theta=theta, omega=om, y=y, v=v)
+
+    # --- wall-normal motion with contact -------------------------------------------------
+    def _advance_y(self, s: BodyState, dt: float, fy: float, record: bool):
+        m, c = self.mass, self.contact
+        y, v, t = s.y, s.v, s.t
+        in_contact, k, cn = s.in_contact, s.k_n, s.c_n
+        remaining = dt
+        for _ in range(8):  # a step holds at most a few phase changes
+            if remaining <= 0.0:
+                break
+            if c is None:
+                y, v = y + v * remaining + 0.5 * fy / m * remaining**2, v + fy / m * remaining
+                break
+            y0 = c.threshold(self.radius)
+            if not in_contact:
+                tau = _free_hit_time(y - y0, v, fy / m, remaining)
+                if tau is None:
+                    y, v = y + v * remaining + 0.5 * fy / m * remaining**2, \
+                        v + fy / m * remaining
+                    break
+                y, v = y0, v + fy / m * tau
+                t += tau
+                remaining -= tau
+                k, cn, t_h = c.stiffness_and_damping(m, self.radius, v)
+                in_contact = True
+                if record:
+                    self.events.append(ContactEvent("onset", t, y, v, k, t_h))
+                continue
+            tau, d_end, v_end, left = _oscillator(y - y0, v, fy, m, k, cn, remaining)
+            y, v = y0 + d_end, v_end
+            t += tau
+            remaining -= tau
+            if not left:
+                break
+            in_contact = False
+            if record:
+                self.events.append(ContactEvent("end", t, y, v, k))
+            k, cn = 0.0, 0.0
+        return y, v, replace(s, in_contact=in_contact, k_n=k, c_n=cn)
+
+
+def _free_hit_time(d: float, v: float, a: float, dt: float) -> float | None:
+    """First time in (0, dt] at which ``d + v t + a t^2 / 2`` reaches 0 from above."""
+    if d < 0.0 or (d == 0.0 and (v < 0.0 or (v == 0.0 and a < 0.0))):
+        return 0.0  # already at or below the threshold and not leaving it
+    if d == 0.0:  # just left a contact, moving up: back only if decelerated to it
+        t_back = -2.0 * v / a if a < 0.0 else math.inf
+        return t_back if t_back <= dt else None
+    # roots of a/2 t^2 + v t + d = 0, numerically stable form
+    if a == 0.0:
+        return -d / v if v < 0 and -d / v <= dt else None
+    disc = v * v - 2.0 * a * d
+    if disc < 0.0:
+        return None
+    sq = math.sqrt(disc)
+    q = -0.5 * (v + math.copysign(sq, v)) if v != 0 else -0.5 * sq
+    roots = [r for r in ((q / (0.5 * a)) if a != 0 else math.inf, (d / q) if q != 0 else
+                         math.inf) if 0.0 < r <= dt]
+    return min(roots) if roots else None
+
+
+def _oscillator(d0: float, v0: float, f: float, m: float, k: float, c: float, dt: float):
+    """Contact phase ``m d'' + c d' + k d = f`` from ``(d0 <= 0, v0)`` for at most ``dt``.
+
+    Returns ``(tau, d, v, left)``: the time spent in contact, the state then, and whether
+    the gap reopened (``d = 0``, ``v > 0``) inside the step.
+    """
+    g = c / (2.0 * m)
+    w0 = math.sqrt(k / m)
+    wd = math.sqrt(max(w0 * w0 - g * g, 0.0))
+    d_eq = f / k
+    z0 = d0 - d_eq
+    A, B = z0, (v0 + g * z0) / wd
+
+    def state(t: float) -> tuple[float, float]:
+        e = math.exp(-g * t)
+        cs, sn = math.cos(wd * t), math.sin(wd * t)
+        z = e * (A * cs + B * sn)
+        zd = e * ((-g * A + wd * B) * cs + (-g * B - wd * A) * sn)
+        return z + d_eq, zd
+
+    d_end, v_end = state(dt)
+    # the gap may reopen and close again within a step only if dt > half a period: the
+    # driver keeps dt <= alpha T_H / N_c, so bracketing on a few sub-intervals suffices
+    n_sub = max(8, int(math.ceil(8 * dt * wd / math.pi)))
+    ts = np.linspace(0.0, dt, n_sub + 1)
+    prev_t, prev_d = 0.0, d0
+    for tt in ts[1:]:
+        dd, _ = state(float(tt))
+        if prev_d <= 0.0 < dd or (prev_d < 0.0 <= dd):
+            root = brentq(lambda s: state(s)[0], prev_t, float(tt), xtol=1e-15 * max(dt, 1e-300),
+                          rtol=4 * np.finfo(float).eps, maxiter=200)
+            _, vr = state(root)
+            return root, 0.0, vr, True
+        prev_t, prev_d = float(tt), dd
+    return dt, d_end, v_end, False

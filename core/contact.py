@@ -1,0 +1,75 @@
+"""The seed's contact model: a linear spring acting below a cut-off gap ``eta R``.
+
+Gap ``delta_n = y_p - y_wall - (1 + eta) R``; while ``delta_n < 0`` the wall pushes with
+``F = -k_n delta_n`` (plus ``-c_n d(delta_n)/dt`` when a dry restitution below 1 asks for a
+dashpot). The stiffness is set at contact onset from the velocity ``V_c`` then:
+
+    T_H = [((m/L) / E)^2 R / (2 V_c)]^(1/5),      k_n = (m/L) pi^2 / (alpha T_H)^2,
+
+so that a dry, undamped contact lasts ``alpha T_H`` (seed, eqs. kn and Tc). The body is
+integrated exactly through a contact for a force held constant over the step (see
+``body.py``), so contact onset and end are events located inside a step, not found a step
+late.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from core.models import hertz_time, spring_stiffness
+
+
+@dataclass(frozen=True)
+class SpringContact:
+    eta: float
+    alpha: float
+    youngs_modulus: float
+    steps_per_contact: int = 40
+    dry_restitution: float = 1.0
+    wall_y: float = 0.0
+    # Floor on the onset speed used in T_H (T_H diverges as V_c -> 0, e.g. for a body
+    # released in contact); a fraction of the reference speed sqrt(g R) of the scene.
+    min_onset_speed: float = 1e-6
+
+    def __post_init__(self) -> None:
+        checks = [("eta", self.eta, 0.0, 1.0), ("alpha", self.alpha, 0.0, math.inf),
+                  ("youngs_modulus", self.youngs_modulus, 0.0, math.inf),
+                  ("dry_restitution", self.dry_restitution, 0.0, 1.0 + 1e-15)]
+        for name, val, lo, hi in checks:
+            if not (math.isfinite(val) and lo < val <= hi):
+                raise ValueError(f"contact {name} = {val!r} must be in ({lo}, {hi}]")
+        if self.steps_per_contact < 2:
+            raise ValueError("contact steps_per_contact must be >= 2")
+
+    def threshold(self, radius: float) -> float:
+        """Centre height at which contact starts."""
+        return self.wall_y + (1.0 + self.eta) * radius
+
+    def gap(self, y: float, radius: float) -> float:
+        return y - self.threshold(radius)
+
+    def hertz_time(self, mass: float, radius: float, v_c: float) -> float:
+        speed = max(abs(v_c), self.min_onset_speed)
+        return float(hertz_time(mass, self.youngs_modulus, radius, speed))
+
+    def duration(self, mass: float, radius: float, v_c: float) -> float:
+        """Dry contact duration ``alpha T_H``."""
+        return self.alpha * self.hertz_time(mass, radius, v_c)
+
+    def stiffness_and_damping(self, mass: float, radius: float, v_c: float
+                              ) -> tuple[float, float, float]:
+        """``(k_n, c_n, T_H)`` for a contact starting at speed ``v_c``."""
+        t_h = self.hertz_time(mass, radius, v_c)
+        k = float(spring_stiffness(mass, self.alpha, t_h))
+        c = 0.0
+        if self.dry_restitution < 1.0:
+            # damping ratio giving restitution e for a linear spring-dashpot
+            le = math.log(self.dry_restitution)
+            zeta = -le / math.sqrt(math.pi**2 + le * le)
+            c = 2.0 * zeta * math.sqrt(k * mass)
+        return k, c, t_h
+
+    def dt_limit(self, mass: float, radius: float, v: float) -> float:
+        """Largest step while in (or entering) contact: ``alpha T_H / N_c``."""
+        return self.duration(mass, radius, v) / self.steps_per_contact

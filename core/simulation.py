@@ -1,0 +1,491 @@
+"""The simulation driver: fluid + immersed body + contact, assembled from a scene.
+
+One step (free body, explicit predictor-corrector coupling):
+
+1. predict the body at ``t + dt`` with last step's hydrodynamic force (exact integrator);
+2. advance the fluid, the immersed boundary forcing the predicted body velocity at the
+   predicted position;
+3. hydrodynamic force = forcing integral + change of the fluid momentum inside the body;
+4. correct the body with that force, from ``t``; contact events are recorded here.
+
+Only what the scene declares is built ("model only what a scene needs"): a Stokes scene has
+no advection, a fixed or prescribed body has no body equation, no contact model is built
+where none is declared, no body at all gives a plain fluid run.
+
+The time step adapts to the advective CFL, to the body's displacement across the local cell
+size, and to contact (``alpha T_H / N_c`` while in or entering contact). Non-finite fields
+or a runaway CFL stop the run at once with the step, time and place; the last good
+checkpoint is kept.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from core.body import BodyState, ContactEvent, RigidDisc
+from core.boundaries import Boundaries
+from core.contact import SpringContact
+from core.diagnostics import derived_results
+from core.fluid import FluidSolver, FluidState
+from core.grid import Grid
+from core.ibm import DiscIBM
+
+SERIES_KEYS = ("t", "x", "y", "u", "v", "omega", "gap", "delta_n", "Fx", "Fy", "torque",
+               "F_contact", "dt", "cfl")
+CFL_STABLE = 1.0  # AB2/CN: above this the explicit advection is no longer stable
+CFL_RUNAWAY = 5.0  # an adaptive run whose CFL exceeds this has blown up
+GROWTH = 1.2  # largest step-to-step growth of dt (keeps AB2 variable-step accurate)
+
+
+class SimulationError(RuntimeError):
+    """A run stopped for a reason it can state (blow-up, wall reached, unstable step)."""
+
+    def __init__(self, message: str, *, step: int | None = None, t: float | None = None,
+                 kind: str = "failed"):
+        where = f" (step {step}, t = {t:.6g} s)" if step is not None else ""
+        super().__init__(message + where)
+        self.step, self.t, self.kind = step, t, kind
+
+
+@dataclass
+class RunSettings:
+    t_end: float
+    cfl: float = 0.5
+    body_cfl: float = 0.25
+    dt_max: float | None = None
+    dt: float | None = None  # forced fixed step
+    stop: str = "t_end"  # "t_end" | "rebound" | "steady"
+    after_rebound: float = 0.0
+    steady_tol: float = 1e-6
+    max_steps: int = 10_000_000
+    wall_time_limit: float | None = None
+    series_every: int = 1
+    checkpoint_every: int = 0
+    fields_every: int = 0
+    snapshot_times: tuple[float, ...] = ()
+    vtk: bool = False
+    # a body slower than this fraction of its peak speed near the wall, before any
+    # contact, has settled without contact (no rebound, e = 0)
+    settle_fraction: float = 0.01
+
+
+@dataclass
+class Simulation:
+    grid: Grid
+    fluid: FluidSolver
+    state: FluidState
+    settings: RunSettings
+    rho_f: float
+    mu: float
+    body: RigidDisc | None = None
+    body_state: BodyState | None = None
+    ibm: DiscIBM | None = None
+    frozen: bool = False  # prescribed velocity on a body that does not move (quasi-steady)
+    name: str = "run"
+    series: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in SERIES_KEYS})
+    F_h: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    S_int: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    dt_prev: float | None = None
+    peak_speed: float = 0.0
+    status: str = "running"
+    message: str = ""
+    wall_time: float = 0.0
+
+    # --- construction ----------------------------------------------------------------------
+    @classmethod
+    def from_scene(cls, scene) -> Simulation:
+        from core.scene import build_grid
+
+        grid = build_grid(scene)
+        dom, fl, b, c, r, o = (scene.domain, scene.fluid, scene.body, scene.contact,
+                               scene.run, scene.output)
+        walls = {s: getattr(dom, f"{s}_velocity") for s in ("left", "right", "bottom", "top")}
+        B = Boundaries(grid, {k: v for k, v in walls.items() if v})
+        mu = float(scene.fluid_viscosity)
+        stokes = fl.model == "stokes"
+        steady = r.stop == "steady"
+        fs = FluidSolver(grid, mu / fl.density, B, advection=not stokes,
+                         theta=1.0 if steady else 0.5, timed=True)
+        settings = RunSettings(
+            t_end=r.t_end, cfl=r.cfl, body_cfl=r.body_cfl, dt_max=r.dt_max, dt=r.dt,
+            stop=r.stop, after_rebound=r.after_rebound, steady_tol=r.steady_tol,
+            max_steps=r.max_steps, wall_time_limit=r.wall_time_limit,
+            series_every=o.series_every, checkpoint_every=o.checkpoint_every,
+            fields_every=o.fields_every, snapshot_times=tuple(o.snapshot_times), vtk=o.vtk)
+        sim = cls(grid=grid, fluid=fs, state=FluidState.zeros(grid), settings=settings,
+                  rho_f=fl.density, mu=mu, name=scene.name)
+        if b is not None:
+            contact = None
+            if c is not None:
+                contact = SpringContact(
+                    eta=c.eta, alpha=c.alpha, youngs_modulus=c.youngs_modulus,
+                    steps_per_contact=c.steps_per_contact, dry_restitution=c.dry_restitution,
+                    wall_y=dom.y_min,
+                    min_onset_speed=1e-3 * math.sqrt(max(fl.gravity, 1e-30) * b.radius))
+            sim.body = RigidDisc(radius=b.radius, density=b.density, rho_f=fl.density,
+                                 gravity=fl.gravity, motion=b.motion, dofs=tuple(b.dofs),
+                                 contact=contact)
+            sim.body_state = BodyState(t=0.0, x=b.x, y=b.y, theta=0.0, u=b.velocity[0],
+                                       v=b.velocity[1], omega=b.angular_velocity)
+            sim.frozen = bool(getattr(b, "frozen_position", False))
+            sim.ibm = DiscIBM(grid, B, b.radius, fl.density,
+                              mirror=bool(scene.body_symmetry_sides))
+            if contact is not None:
+                g0 = contact.gap(b.y, b.radius)
+                if g0 < 0:  # released in contact: start the contact now
+                    k, cn, th = contact.stiffness_and_damping(sim.body.mass, b.radius,
+                                                              b.velocity[1])
+                    sim.body_state = replace(sim.body_state, in_contact=True, k_n=k, c_n=cn)
+                    sim.body.events.append(ContactEvent("onset", 0.0, b.y, b.velocity[1],
+                                                        k, th))
+        return sim
+
+    # --- time step -------------------------------------------------------------------------
+    def _local_spacing(self) -> float:
+        """Smallest cell size at the body's extreme points, in its directions of motion."""
+        b, s, g = self.body, self.body_state, self.grid
+        h = math.inf
+        for yy in (s.y - b.radius, s.y + b.radius):
+            j = int(np.clip(np.searchsorted(g.y.faces, yy) - 1, 0, g.y.n - 1))
+            h = min(h, g.y.widths[j])
+        if "x" in b.dofs:
+            for xx in (s.x - b.radius, s.x + b.radius):
+                i = int(np.clip(np.searchsorted(g.x.faces, xx) - 1, 0, g.x.n - 1))
+                h = min(h, g.x.widths[i])
+        return float(h)
+
+    def stable_dt_limit(self) -> float:
+        """The largest stable step for the current flow (advective CFL = CFL_STABLE)."""
+        c1 = self.fluid.max_cfl(self.state, 1.0) if self.fluid.advection else 0.0
+        return CFL_STABLE / c1 if c1 > 0 else math.inf
+
+    def choose_dt(self) -> float:
+        st = self.settings
+        if st.dt is not None:
+            return min(st.dt, st.t_end - self.state.t) if st.stop != "steady" else st.dt
+        lim = [st.dt_max or math.inf]
+        if self.fluid.advection:
+            c1 = self.fluid.max_cfl(self.state, 1.0)
+            if c1 > 0:
+                lim.append(st.cfl / c1)
+        b, s = self.body, self.body_state
+        if b is not None and b.motion == "free":
+            h = self._local_spacing()
+            speed = math.hypot(s.u, s.v)
+            if speed > 0:
+                lim.append(st.body_cfl * h / speed)
+            a = abs(b.buoyant_weight) / b.mass
+            if a > 0:  # from rest: the distance fallen in one step stays a fraction of h
+                lim.append(math.sqrt(2.0 * st.body_cfl * h / a))
+            c = b.contact
+            if c is not None:
+                dt_free = min(lim)
+                gap = c.gap(s.y, b.radius)
+                if s.in_contact:  # this contact's own duration, set at its onset
+                    lim.append(math.pi * math.sqrt(b.mass / s.k_n) / c.steps_per_contact)
+                elif gap < 2.0 * abs(s.v) * dt_free + 1e-12 * b.radius:
+                    lim.append(c.dt_limit(b.mass, b.radius, max(abs(s.v), 1e-300)))
+        elif b is not None and b.motion == "prescribed" and not self.frozen:
+            speed = math.hypot(s.u, s.v)
+            if speed > 0:
+                lim.append(st.body_cfl * self._local_spacing() / speed)
+        dt = min(lim)
+        if not math.isfinite(dt):
+            raise SimulationError("nothing limits the time step here (no advection, no moving "
+                                  "body): set [run] dt or dt_max", kind="refused")
+        if self.dt_prev is not None:
+            dt = min(dt, GROWTH * self.dt_prev)
+        if st.stop != "steady":
+            dt = min(dt, st.t_end - self.state.t)
+        return dt
+
+    # --- one step --------------------------------------------------------------------------
+    def step(self) -> float:
+        dt = self.choose_dt()
+        s = self.state
+        b, bs = self.body, self.body_state
+        if b is None:
+            self.fluid.step(s, dt)
+        else:
+            if self.frozen or b.motion == "fixed":
+                pred = replace(bs, t=bs.t + dt) if self.frozen else b.advance(bs, dt, self.F_h)
+            else:
+                pred = b.advance(bs, dt, self.F_h, record=False)
+            box: dict[str, np.ndarray] = {}
+            c = self.fluid.theta * self.fluid.nu * dt
+
+            def hook(u, v, t_new, dt_):
+                box["F"] = self.ibm.force(u, v, pred.x, pred.y, pred.u, pred.v, pred.omega,
+                                          dt_, c=c)
+
+            self.fluid.step(s, dt, hook)
+            S_new = self.ibm.internal_momentum(s.u, s.v, pred.x, pred.y)
+            F = box["F"] + (S_new - self.S_int) / dt
+            self.S_int = S_new
+            self.F_h = F
+            if b.motion == "free":
+                self.body_state = b.advance(bs, dt, F)
+            else:
+                self.body_state = pred
+        self.dt_prev = dt
+        self._check(dt)
+        return dt
+
+    def _check(self, dt: float) -> None:
+        s = self.state
+        umax = max(float(np.max(np.abs(s.u))), float(np.max(np.abs(s.v))))
+        if not math.isfinite(umax) or not np.all(np.isfinite(s.p)):
+            bad = np.argwhere(~np.isfinite(s.u))
+            where = ""
+            if bad.size:
+                i, j = bad[0]
+                xf, yc = self.grid.x.padded_faces(), self.grid.y.padded_centres()
+                where = f" first at x = {xf[min(i, xf.size - 1)]:.4g}, y = {yc[min(j, yc.size - 1)]:.4g}"
+            raise SimulationError(f"non-finite velocity or pressure{where}",
+                                  step=s.step, t=s.t, kind="blow-up")
+        if self.fluid.advection:
+            cfl = self.fluid.max_cfl(s, dt)
+            st = self.settings
+            if st.dt is not None and cfl > CFL_STABLE:
+                raise SimulationError(
+                    f"the forced time step dt = {st.dt:.4g} s exceeds the stable limit: "
+                    f"CFL = {cfl:.3g} > {CFL_STABLE} (largest stable dt here "
+                    f"~ {dt * CFL_STABLE / cfl:.4g} s); remove [run] dt or lower it",
+                    step=s.step, t=s.t, kind="unstable-dt")
+            if st.dt is None and cfl > CFL_RUNAWAY * max(st.cfl, 1e-12):
+                raise SimulationError(f"runaway CFL = {cfl:.3g} (target {st.cfl})",
+                                      step=s.step, t=s.t, kind="blow-up")
+        if self.body is not None:
+            bs, b = self.body_state, self.body
+            if not all(math.isfinite(q) for q in (bs.x, bs.y, bs.u, bs.v, bs.omega)):
+                raise SimulationError("non-finite body state", step=s.step, t=s.t,
+                                      kind="blow-up")
+            wall = b.contact.wall_y if b.contact is not None else self.grid.y.faces[0]
+            if bs.y - b.radius <= wall and self.grid.y.lo == "wall":
+                detail = ""
+                if b.contact is not None:
+                    detail = (f"; the contact overlap exceeded the cut-off eta R = "
+                              f"{b.contact.eta * b.radius:.3g} m: the contact is too soft "
+                              f"(alpha = {b.contact.alpha:g}); lower alpha, raise the Young's "
+                              f"modulus or raise eta")
+                raise SimulationError(f"the body reached the wall (gap "
+                                      f"{bs.y - b.radius - wall:.3g} m){detail}",
+                                      step=s.step, t=s.t, kind="wall-reached")
+
+    # --- records ---------------------------------------------------------------------------
+    def record(self, dt: float) -> None:
+        s = self.state
+        rec = self.series
+        rec["t"].append(s.t)
+        rec["dt"].append(dt)
+        rec["cfl"].append(self.fluid.max_cfl(s, dt) if self.fluid.advection else 0.0)
+        if self.body is not None:
+            bs, b = self.body_state, self.body
+            wall = b.contact.wall_y if b.contact is not None else self.grid.y.faces[0]
+            rec["x"].append(bs.x)
+            rec["y"].append(bs.y)
+            rec["u"].append(bs.u)
+            rec["v"].append(bs.v)
+            rec["omega"].append(bs.omega)
+            rec["gap"].append(bs.y - b.radius - wall)
+            dn = b.contact.gap(bs.y, b.radius) if b.contact is not None else math.nan
+            rec["delta_n"].append(dn)
+            rec["Fx"].append(float(self.F_h[0]))
+            rec["Fy"].append(float(self.F_h[1]))
+            rec["torque"].append(float(self.F_h[2]))
+            fc = -bs.k_n * dn - bs.c_n * bs.v if bs.in_contact else 0.0
+            rec["F_contact"].append(fc)
+        else:
+            for k in ("x", "y", "u", "v", "omega", "gap", "delta_n", "Fx", "Fy", "torque",
+                      "F_contact"):
+                rec[k].append(math.nan)
+
+    def series_arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v, dtype=float) for k, v in self.series.items()}
+
+    # --- stop conditions -------------------------------------------------------------------
+    def _finished(self, last_F: float | None) -> str | None:
+        st, s = self.settings, self.state
+        if s.t >= st.t_end * (1 - 1e-12) and st.stop != "steady":
+            return "t_end"
+        if s.step >= st.max_steps:
+            return "max_steps"
+        if st.wall_time_limit is not None and self.wall_time >= st.wall_time_limit:
+            return "wall_time_limit"
+        b = self.body
+        if st.stop == "rebound" and b is not None:
+            ev = b.events
+            ends = [e for e in ev if e.kind == "end"]
+            if ends:
+                onset = next(e for e in ev if e.kind == "onset")
+                if s.t >= ends[0].t + st.after_rebound * (ends[0].t - onset.t):
+                    return "rebound"
+            bs = self.body_state
+            self.peak_speed = max(self.peak_speed, -bs.v)
+            if (not ev and self.peak_speed > 0 and -bs.v < st.settle_fraction * self.peak_speed
+                    and bs.y - b.radius < b.radius):
+                return "settled"
+        if st.stop == "steady" and last_F is not None:
+            F = float(self.F_h[1]) if b is not None else float(np.max(np.abs(s.v)))
+            if abs(F - last_F) <= st.steady_tol * max(abs(F), 1e-300) and s.step > 2:
+                return "steady"
+        return None
+
+    # --- running ---------------------------------------------------------------------------
+    def run(self, out_dir: str | Path | None = None, progress: bool = True) -> dict[str, Any]:
+        """Run to the stop condition; write ``results.json`` and ``series.csv`` if asked."""
+        from tqdm import tqdm
+
+        out = Path(out_dir) if out_dir is not None else None
+        st = self.settings
+        if self.settings.stop == "steady" and not self.fluid.advection and (
+                self.body is None or self.frozen or self.body.motion == "fixed"):
+            return self._run_steady(out)
+        t_start = time.perf_counter() - self.wall_time
+        bar = tqdm(total=st.t_end, unit="s", disable=not progress, leave=False,
+                   bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s [{elapsed}<{remaining}]"
+                              "{postfix}")
+        bar.update(self.state.t)
+        last_F = None
+        try:
+            while True:
+                dt = self.step()
+                self.wall_time = time.perf_counter() - t_start
+                if self.state.step % st.series_every == 0:
+                    self.record(dt)
+                bar.update(dt)
+                if progress and self.state.step % 20 == 0 and self.body is not None:
+                    bs = self.body_state
+                    bar.set_postfix_str(f"y/R={bs.y / self.body.radius:.4g} "
+                                        f"V={bs.v:.3g} dt={dt:.2e}")
+                if out is not None and st.checkpoint_every and \
+                        self.state.step % st.checkpoint_every == 0:
+                    self.save_checkpoint(out / "checkpoint.npz")
+                reason = self._finished(last_F)
+                last_F = float(self.F_h[1]) if self.body is not None else \
+                    float(np.max(np.abs(self.state.v)))
+                if reason is not None:
+                    self.status, self.message = "finished", reason
+                    break
+        except SimulationError as exc:
+            self.status, self.message = exc.kind, str(exc)
+            bar.close()
+            if out is not None:
+                self._write(out)
+            raise
+        bar.close()
+        return self._write(out) if out is not None else self.results()
+
+    def _run_steady(self, out: Path | None) -> dict[str, Any]:
+        from core.steady import steady_stokes
+
+        b, bs = self.body, self.body_state
+        dt = self.settings.dt or self.settings.dt_max or 1.0
+        box: dict[str, np.ndarray] = {}
+        c = self.fluid.theta * self.fluid.nu * dt
+        hook = None
+        if b is not None:
+            def hook(u, v, t_new, dt_):
+                box["F"] = self.ibm.force(u, v, bs.x, bs.y, bs.u, bs.v, bs.omega, dt_, c=c)
+        t0 = time.perf_counter()
+        self.state, info = steady_stokes(self.fluid, dt, hook, self.state,
+                                         rtol=self.settings.steady_tol)
+        self.wall_time = time.perf_counter() - t0
+        if b is not None:
+            self.F_h = box["F"]
+        self.state.t = 0.0
+        self.record(dt)
+        self.status, self.message = "finished", "steady"
+        self.steady_info = info
+        return self._write(out) if out is not None else self.results()
+
+    def results(self) -> dict[str, Any]:
+        res: dict[str, Any] = {"name": self.name, "status": self.status,
+                               "message": self.message, "steps": self.state.step,
+                               "t": self.state.t, "wall_time_s": self.wall_time,
+                               "grid": {"nx": self.grid.x.n, "ny": self.grid.y.n,
+                                        "n_cells": self.grid.n_cells},
+                               "mu": self.mu, "rho_f": self.rho_f}
+        if self.fluid.timings is not None:
+            res["timings"] = self.fluid.timings.as_dict()
+        if self.body is not None:
+            b = self.body
+            res["events"] = [asdict(e) for e in b.events]
+            res["F_h"] = [float(f) for f in self.F_h]
+            if b.motion == "free":
+                res.update(derived_results(self.series_arrays(), b.events, radius=b.radius,
+                                           rho_p=b.density, rho_f=self.rho_f, mu=self.mu))
+        if hasattr(self, "steady_info"):
+            res["steady"] = self.steady_info
+        return _plain(res)
+
+    def _write(self, out: Path) -> dict[str, Any]:
+        out.mkdir(parents=True, exist_ok=True)
+        res = self.results()
+        _atomic_write(out / "results.json", json.dumps(res, indent=2, sort_keys=True) + "\n")
+        ser = self.series_arrays()
+        header = ",".join(SERIES_KEYS)
+        rows = np.column_stack([ser[k] for k in SERIES_KEYS]) if ser["t"].size else \
+            np.empty((0, len(SERIES_KEYS)))
+        tmp = out / "series.csv.tmp"
+        np.savetxt(tmp, rows, delimiter=",", header=header, comments="", fmt="%.17g")
+        os.replace(tmp, out / "series.csv")
+        return res
+
+    # --- checkpoint / restart --------------------------------------------------------------
+    def save_checkpoint(self, path: str | Path) -> None:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        d = {f"fluid_{k}": v for k, v in self.state.arrays().items()}
+        d["F_h"], d["S_int"] = self.F_h, self.S_int
+        d["dt_prev"] = np.array(np.nan if self.dt_prev is None else self.dt_prev)
+        d["peak_speed"], d["wall_time"] = np.array(self.peak_speed), np.array(self.wall_time)
+        for k, v in self.series.items():
+            d[f"series_{k}"] = np.asarray(v, dtype=float)
+        if self.body_state is not None:
+            d["body_state"] = np.array(json.dumps(_plain(asdict(self.body_state))))
+            d["events"] = np.array(json.dumps(_plain([asdict(e) for e in self.body.events])))
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez(tmp, **d)
+        os.replace(tmp, path)
+
+    def load_checkpoint(self, path: str | Path) -> None:
+        with np.load(path, allow_pickle=False) as z:
+            fl = {k[6:]: z[k] for k in z.files if k.startswith("fluid_")}
+            self.state = FluidState.from_arrays(fl)
+            self.F_h, self.S_int = np.array(z["F_h"]), np.array(z["S_int"])
+            dtp = float(z["dt_prev"])
+            self.dt_prev = None if math.isnan(dtp) else dtp
+            self.peak_speed, self.wall_time = float(z["peak_speed"]), float(z["wall_time"])
+            self.series = {k: [float(x) for x in z[f"series_{k}"]] for k in SERIES_KEYS}
+            if "body_state" in z.files:
+                self.body_state = BodyState(**json.loads(str(z["body_state"])))
+                self.body.events[:] = [ContactEvent(**e) for e in json.loads(str(z["events"]))]
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, np.bool_):
+        return bool(x)
+    if isinstance(x, float) and not math.isfinite(x):
+        return None if math.isnan(x) else x
+    return x
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)

@@ -1,0 +1,68 @@
+"""Steady states of linear (Stokes) problems with a frozen geometry.
+
+With no advection and a body that does not move, one fractional step is an affine map of
+the state, ``x -> A x + b`` (velocity unknowns and pressure). Its fixed point is the steady
+discrete solution, reached by plain stepping at the slow rate of the pressure-correction
+iteration; GMRES on ``(I - A) x = b`` reaches it in far fewer steps, each matrix-vector
+product being one step of the very same solver.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from core.fluid import FluidSolver, FluidState
+
+
+def _pack(fs: FluidSolver, s: FluidState) -> np.ndarray:
+    return np.concatenate([s.u[fs.su].ravel(), s.v[fs.sv].ravel(), s.p[fs.sp].ravel()])
+
+
+def _unpack(fs: FluidSolver, x: np.ndarray, s: FluidState) -> FluidState:
+    nu_ = s.u[fs.su].size
+    nv_ = s.v[fs.sv].size
+    s.u[fs.su] = x[:nu_].reshape(s.u[fs.su].shape)
+    s.v[fs.sv] = x[nu_:nu_ + nv_].reshape(s.v[fs.sv].shape)
+    s.p[fs.sp] = x[nu_ + nv_:].reshape(s.p[fs.sp].shape)
+    fs.fill(s)
+    return s
+
+
+def steady_stokes(fs: FluidSolver, dt: float, hook: Callable | None = None,
+                  state: FluidState | None = None, rtol: float = 1e-9,
+                  maxiter: int = 400) -> tuple[FluidState, dict]:
+    """Fixed point of ``fs.step(., dt, hook)`` (Stokes solver, frozen geometry)."""
+    if fs.advection:
+        raise ValueError("steady_stokes needs a Stokes solver (advection=False)")
+    s = state.copy() if state is not None else FluidState.zeros(fs.grid)
+    work = FluidState.zeros(fs.grid)
+
+    def step(x: np.ndarray) -> np.ndarray:
+        _unpack(fs, x, work)
+        work.t, work.step, work.adv_u, work.adv_v, work.dt_prev = 0.0, 0, None, None, None
+        fs.step(work, dt, hook)
+        return _pack(fs, work)
+
+    x0 = _pack(fs, s)
+    b = step(np.zeros_like(x0))
+    n = x0.size
+    count = {"steps": 1}
+
+    def matvec(x):
+        count["steps"] += 1
+        return x - (step(x) - b)
+
+    A = spla.LinearOperator((n, n), matvec=matvec, dtype=float)
+    res: list[float] = []
+    x, info = spla.gmres(A, b, x0=x0, rtol=rtol, atol=0.0, restart=maxiter,
+                         maxiter=maxiter, callback=res.append, callback_type="pr_norm")
+    _unpack(fs, x, s)
+    # one plain step from the fixed point leaves the hook's outputs (forces) consistent
+    final = step(x)
+    change = float(np.max(np.abs(final - x)) / max(np.max(np.abs(x)), 1e-300))
+    _unpack(fs, final, s)
+    return s, {"gmres_info": int(info), "steps": count["steps"] + 1,
+               "iterations": len(res), "fixed_point_change": change}

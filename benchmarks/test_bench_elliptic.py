@@ -27,7 +27,7 @@ than pre-factorized splu and 10x faster than pyamg on the seed grid.
 from __future__ import annotations
 
 import time
-from functools import lru_cache
+from functools import cache
 
 import numba
 import numpy as np
@@ -35,8 +35,13 @@ import pytest
 import scipy.sparse as sp
 
 from core.boundaries import Boundaries
-from core.elliptic import EllipticSolver, FastDiagonalization, PyamgSolver, SpluSolver
-from core.elliptic import backward_error
+from core.elliptic import (
+    EllipticSolver,
+    FastDiagonalization,
+    PyamgSolver,
+    SpluSolver,
+    backward_error,
+)
 from core.grid import seed_grid
 
 SIZES = {15: 10, 30: 20, 60: 40}  # cells per diameter -> cells across eta R
@@ -70,7 +75,7 @@ class TunedAmg(EllipticSolver):
         return self.gauge(x.reshape(b.shape))
 
 
-@lru_cache(maxsize=None)
+@cache
 def problem(cpd: int):
     grid = seed_grid(cells_per_diameter=float(cpd), gap_cells=SIZES[cpd])
     ops = Boundaries(grid).p_operators()
@@ -85,7 +90,7 @@ def problem(cpd: int):
             "x_fd": x_fd, "res_fd": backward_error(A, x_fd, b)}
 
 
-@lru_cache(maxsize=None)
+@cache
 def splu(cpd: int):
     P = problem(cpd)
     t0 = time.perf_counter()
@@ -93,7 +98,7 @@ def splu(cpd: int):
     return s, time.perf_counter() - t0
 
 
-@lru_cache(maxsize=None)
+@cache
 def tuned_amg(cpd: int):
     """Set up, then pick the largest tol whose backward error is within 10x of FD's."""
     P = problem(cpd)

@@ -80,8 +80,10 @@ def test_kernels_match_numpy_references(gr):
         (ops.gradient_y(p, dyf), ops.gradient_y_numpy(p, dyf)),
         (ops.laplacian_u(u, dxc, dxf, dyc, dyf), ops.laplacian_u_numpy(u, dxc, dxf, dyc, dyf)),
         (ops.laplacian_v(v, dxc, dxf, dyc, dyf), ops.laplacian_v_numpy(v, dxc, dxf, dyc, dyf)),
-        (ops.advection_u(u, v, dxc, dxf, dyc, dyf), ops.advection_u_numpy(u, v, dxc, dxf, dyc, dyf)),
-        (ops.advection_v(u, v, dxc, dxf, dyc, dyf), ops.advection_v_numpy(u, v, dxc, dxf, dyc, dyf)),
+        (ops.advection_u(u, v, dxc, dxf, dyc, dyf),
+         ops.advection_u_numpy(u, v, dxc, dxf, dyc, dyf)),
+        (ops.advection_v(u, v, dxc, dxf, dyc, dyf),
+         ops.advection_v_numpy(u, v, dxc, dxf, dyc, dyf)),
     ]
     for k, (a, b) in enumerate(pairs):
         assert a.shape == b.shape, k
@@ -89,7 +91,7 @@ def test_kernels_match_numpy_references(gr):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * scale, err_msg=f"kernel {k}")
 
 
-# --- energy conservation of the advection operator -------------------------------------------------
+# --- energy conservation of the advection operator ----------------------------------------
 
 
 @settings(max_examples=60, deadline=None)
@@ -137,7 +139,8 @@ def test_advection_energy_is_not_conserved_for_a_divergent_field():
 
 
 def sparse_2d(ox, oy):
-    return (sp.kron(ox.sparse_L(), sp.identity(oy.m)) + sp.kron(sp.identity(ox.m), oy.sparse_L())).tocsr()
+    return (sp.kron(ox.sparse_L(), sp.identity(oy.m))
+            + sp.kron(sp.identity(ox.m), oy.sparse_L())).tocsr()
 
 
 @settings(max_examples=40, deadline=None)

@@ -45,6 +45,7 @@ Tables: T-MMS-1 (errors and rates per level), T-MMS-2 (GCI). Figure ``mms_walls`
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import sympy as sp
@@ -57,9 +58,11 @@ from verification.convergence import convergence_figure, fitted_order, gci, pair
 from verification.mms import ManufacturedSolution, from_stream_function
 
 PARAMS = {
-    "quick": {"levels": [16, 32, 64, 128], "nu": 0.05, "t_end": 0.5, "dt_factor": 0.25,
+    "quick": {"numba_threads": 1, "levels": [16, 32, 64, 128], "nu": 0.05, "t_end": 0.5,
+              "dt_factor": 0.25,
               "beta_x": 0.5, "beta_y": 0.4, "amplitude": 16.0},
-    "full": {"levels": [16, 32, 64, 128, 256], "nu": 0.05, "t_end": 0.5, "dt_factor": 0.25,
+    "full": {"numba_threads": 1, "levels": [16, 32, 64, 128, 256], "nu": 0.05, "t_end": 0.5,
+             "dt_factor": 0.25,
              "beta_x": 0.5, "beta_y": 0.4, "amplitude": 16.0},
 }
 
@@ -111,7 +114,8 @@ def functionals(grid: Grid, s: FluidState, p_t: np.ndarray) -> dict[str, float]:
     # kinetic energy: u^2 over the u control volumes (dxf x dyc), v^2 over (dxc x dyf)
     Vu = geo["dxf"][2:nx + 1, None] * geo["dyc"][None, 1:ny + 1]
     Vv = geo["dxc"][1:nx + 1, None] * geo["dyf"][None, 2:ny + 1]
-    ek = 0.5 * (np.sum(s.u[2:nx + 1, 1:ny + 1] ** 2 * Vu) + np.sum(s.v[1:nx + 1, 2:ny + 1] ** 2 * Vv))
+    ek = 0.5 * (np.sum(s.u[2:nx + 1, 1:ny + 1] ** 2 * Vu)
+                + np.sum(s.v[1:nx + 1, 2:ny + 1] ** 2 * Vv))
     # volume flux through the face line x = X_SECTION, 0 < y < 1/2
     i = int(np.argmin(np.abs(grid.x.faces - X_SECTION)))
     if not np.isclose(grid.x.faces[i], X_SECTION, rtol=0, atol=1e-12):
@@ -179,6 +183,26 @@ def run_level(ms: ManufacturedSolution, n: int, P: dict) -> dict:
     }
 
 
+@contextmanager
+def numba_threads(n: int | None):
+    """Run numba's parallel kernels on ``n`` threads (None: leave as is), restored after.
+
+    The cases measure accuracy, not speed. On the shared 2-core machine the parallel
+    kernels' OpenMP threads compete with OpenBLAS's and with other processes: a 32^2 step
+    took 10-77 ms on 2 threads against 0.14 ms on one, with bitwise identical results (the
+    kernels parallelize over independent rows). Benchmarks run with the defaults.
+    """
+    import numba
+
+    old = numba.get_num_threads()
+    if n is not None:
+        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
+
+
 @register(
     "mms-walls",
     title="Manufactured flow with no-slip walls, a symmetry plane and stretching",
@@ -190,6 +214,13 @@ def run_level(ms: ManufacturedSolution, n: int, P: dict) -> dict:
                 "observed_order_p": (0.01, 0.0)},
 )
 def run_case(ctx):
+    with numba_threads(ctx.params.get("numba_threads")):
+        _body(ctx)
+    ctx.note(f"numba kernels ran on {ctx.params.get('numba_threads')} thread(s) "
+             "(accuracy case; see numba_threads in this file and the benchmarks for speed).")
+
+
+def _body(ctx):
     P = ctx.params
     ms = manufactured(P["amplitude"])
     bcs = boundary_conditions_hold(ms)

@@ -58,6 +58,7 @@ and the a-posteriori bound.
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import scipy.sparse.linalg as spla
@@ -80,10 +81,10 @@ AXIS_BCS = (
 )
 
 PARAMS = {
-    "quick": {"random_grids_per_mix": 1, "n_range": [6, 40], "seed_helmholtz_c": [1e-3],
-              "rng_seed": 20240611, "timing_repeats": 3},
-    "full": {"random_grids_per_mix": 4, "n_range": [4, 90], "seed_helmholtz_c": [1e-6, 1e-3, 1.0],
-             "rng_seed": 20240611, "timing_repeats": 7},
+    "quick": {"numba_threads": 1, "random_grids_per_mix": 1, "n_range": [6, 40],
+              "seed_helmholtz_c": [1e-3], "rng_seed": 20240611, "timing_repeats": 3},
+    "full": {"numba_threads": 1, "random_grids_per_mix": 4, "n_range": [4, 90],
+             "seed_helmholtz_c": [1e-6, 1e-3, 1.0], "rng_seed": 20240611, "timing_repeats": 7},
 }
 
 
@@ -258,7 +259,8 @@ def divergence_study(grid: Grid) -> list[dict]:
     B.fill_v(v)
     dx, dy = grid.x.widths[:, None], grid.y.widths[None, :]
     U = max(np.max(np.abs(u)), np.max(np.abs(v)))
-    floor = EPS * dt * np.max(np.abs(phi)) * np.max((2 / dx**2 + 2 / dy**2) * np.minimum(dx, dy)) / U
+    floor = (EPS * dt * np.max(np.abs(phi))
+             * np.max((2 / dx**2 + 2 / dy**2) * np.minimum(dx, dy)) / U)
     rows.append({"field": "stress: smooth, O(1) divergence", "what": "one projection",
                  "rel_div": relative_divergence(solver, u, v),
                  "max_abs_div": float(np.max(np.abs(solver.divergence(u, v)[solver.sp]))),
@@ -268,7 +270,27 @@ def divergence_study(grid: Grid) -> list[dict]:
     return rows
 
 
-# --- the case --------------------------------------------------------------------------------------
+# --- the case ---------------------------------------------------------------------------
+
+
+@contextmanager
+def numba_threads(n: int | None):
+    """Run numba's parallel kernels on ``n`` threads (None: leave as is), restored after.
+
+    The cases measure accuracy, not speed. On the shared 2-core machine the parallel
+    kernels' OpenMP threads compete with OpenBLAS's and with other processes: a 32^2 step
+    took 10-77 ms on 2 threads against 0.14 ms on one, with bitwise identical results (the
+    kernels parallelize over independent rows). Benchmarks run with the defaults.
+    """
+    import numba
+
+    old = numba.get_num_threads()
+    if n is not None:
+        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
 
 
 @register(
@@ -283,6 +305,13 @@ def divergence_study(grid: Grid) -> list[dict]:
                 "max_rel_div_after_step": (10.0, 1e-15)},
 )
 def run(ctx):
+    with numba_threads(ctx.params.get("numba_threads")):
+        _body(ctx)
+    ctx.note(f"numba kernels ran on {ctx.params.get('numba_threads')} thread(s) "
+             "(accuracy case; see numba_threads in this file and the benchmarks for speed).")
+
+
+def _body(ctx):
     P = ctx.params
     rng = np.random.default_rng(P["rng_seed"])
     records: list[dict] = []

@@ -38,6 +38,7 @@ orders). Figure: ``taylor_green_space`` (log-log errors, fitted slopes).
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -59,9 +60,10 @@ FAMILIES = {
 }
 
 PARAMS = {
-    "quick": {"levels": [16, 32, 64, 128], "nu": 0.1, "t_end": 0.2, "dt": 0.005,
+    "quick": {"numba_threads": 1, "levels": [16, 32, 64, 128], "nu": 0.1, "t_end": 0.2, "dt": 0.005,
               "families": list(FAMILIES)},
-    "full": {"levels": [16, 32, 64, 128, 256, 512], "nu": 0.1, "t_end": 0.2, "dt": 0.002,
+    "full": {"numba_threads": 1, "levels": [16, 32, 64, 128, 256, 512], "nu": 0.1, "t_end": 0.2,
+             "dt": 0.002,
              "families": list(FAMILIES)},
 }
 
@@ -69,6 +71,26 @@ PARAMS = {
 def _vel_diff(a, b, solver) -> float:
     return float(max(np.max(np.abs(a.u[solver.su] - b.u[solver.su])),
                      np.max(np.abs(a.v[solver.sv] - b.v[solver.sv]))))
+
+
+@contextmanager
+def numba_threads(n: int | None):
+    """Run numba's parallel kernels on ``n`` threads (None: leave as is), restored after.
+
+    The cases measure accuracy, not speed. On the shared 2-core machine the parallel
+    kernels' OpenMP threads compete with OpenBLAS's and with other processes: a 32^2 step
+    took 10-77 ms on 2 threads against 0.14 ms on one, with bitwise identical results (the
+    kernels parallelize over independent rows). Benchmarks run with the defaults.
+    """
+    import numba
+
+    old = numba.get_num_threads()
+    if n is not None:
+        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
 
 
 @register(
@@ -80,6 +102,13 @@ def _vel_diff(a, b, solver) -> float:
     tolerances={"observed_order": (0.01, 0.0)},
 )
 def run_case(ctx):
+    with numba_threads(ctx.params.get("numba_threads")):
+        _body(ctx)
+    ctx.note(f"numba kernels ran on {ctx.params.get('numba_threads')} thread(s) "
+             "(accuracy case; see numba_threads in this file and the benchmarks for speed).")
+
+
+def _body(ctx):
     P = ctx.params
     tg = TaylorGreen(nu=P["nu"])
     dt, t_end = P["dt"], P["t_end"]

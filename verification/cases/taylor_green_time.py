@@ -33,6 +33,7 @@ exact). Figure ``taylor_green_time``.
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -46,11 +47,11 @@ GRIDS = {
 }
 
 PARAMS = {
-    "quick": {"n": 32, "nu": 0.05, "t_end": 2.0, "ref_factor": 32,
+    "quick": {"numba_threads": 1, "n": 32, "nu": 0.05, "t_end": 2.0, "ref_factor": 32,
               "dts": {"periodic-uniform": [0.2, 0.1, 0.05, 0.025],
                       "symmetry-mapped": [0.1, 0.05, 0.025, 0.0125]},
               "point_init_grid": "symmetry-mapped"},
-    "full": {"n": 64, "nu": 0.05, "t_end": 2.0, "ref_factor": 32,
+    "full": {"numba_threads": 1, "n": 64, "nu": 0.05, "t_end": 2.0, "ref_factor": 32,
              "dts": {"periodic-uniform": [0.1, 0.05, 0.025, 0.0125, 0.00625],
                      "symmetry-mapped": [0.05, 0.025, 0.0125, 0.00625, 0.003125]},
              "point_init_grid": "symmetry-mapped"},
@@ -76,6 +77,26 @@ def study(tg, grid, dts, t_end, ref_factor, init):
     return out
 
 
+@contextmanager
+def numba_threads(n: int | None):
+    """Run numba's parallel kernels on ``n`` threads (None: leave as is), restored after.
+
+    The cases measure accuracy, not speed. On the shared 2-core machine the parallel
+    kernels' OpenMP threads compete with OpenBLAS's and with other processes: a 32^2 step
+    took 10-77 ms on 2 threads against 0.14 ms on one, with bitwise identical results (the
+    kernels parallelize over independent rows). Benchmarks run with the defaults.
+    """
+    import numba
+
+    old = numba.get_num_threads()
+    if n is not None:
+        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
+
+
 @register(
     "taylor-green-time",
     title="Temporal order of the AB2/CN projection stepper (Taylor-Green, fixed grid)",
@@ -85,6 +106,13 @@ def study(tg, grid, dts, t_end, ref_factor, init):
     tolerances={"observed_order": (0.01, 0.0)},
 )
 def run_case(ctx):
+    with numba_threads(ctx.params.get("numba_threads")):
+        _body(ctx)
+    ctx.note(f"numba kernels ran on {ctx.params.get('numba_threads')} thread(s) "
+             "(accuracy case; see numba_threads in this file and the benchmarks for speed).")
+
+
+def _body(ctx):
     P = ctx.params
     tg = TaylorGreen(nu=P["nu"])
     n, t_end = P["n"], P["t_end"]

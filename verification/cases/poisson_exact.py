@@ -31,10 +31,14 @@ Checks.
 
   where the ``gamma_k`` term covers the rounding of the computed residuals
   (``gamma_k = k eps / (1 - k eps)``, ``k`` = nonzeros per row + 1). ``|| |G| v ||_inf`` is
-  estimated with Higham's block 1-norm estimator (``scipy.sparse.linalg.onenormest``) on
+  estimated with Higham's block 1-norm estimator (``scipy.sparse.linalg.onenormest``, t=4) on
   ``(G diag(v))^T = diag(v) W G W^-1`` (``A = W^-1 S``, ``S`` symmetric, ``W`` the cell
-  areas); the estimate is a lower bound, usually exact. Check: ``rel_err / bound <= 1`` for
-  every system. The normwise ``kappa_inf = ||A||_inf ||G||_inf`` and Skeel's
+  areas) for systems above 1200 unknowns (the seed grid); the estimate is a lower bound,
+  measured within 8% of the exact value on small systems. Up to 1200 unknowns ``|G|`` is
+  computed exactly from a dense (bordered, when singular) inverse. Check:
+  ``rel_err / bound <= 1`` for every system; the bound is tight for well-conditioned
+  Helmholtz systems (ratios up to ~0.9), loose where the rounding term dominates. The
+  normwise ``kappa_inf = ||A||_inf ||G||_inf`` and Skeel's
   ``cond(A, x) = || |G||A||x| ||_inf / ||x||_inf`` are tabulated with ``error / (cond eps)``.
   On the seed grid's singular Poisson problem ``kappa_inf`` is about 2e10 (``kappa eps`` ~
   5e-6) but ``cond(A, x)`` about 2e6: the forward error is a few percent of
@@ -144,7 +148,24 @@ def inverse_norm_inf(fd: FastDiagonalization, scale: np.ndarray | None = None) -
         M = np.array([m(e) for e in np.eye(n)]).T
         return float(np.max(np.abs(M).sum(axis=1)))
     op = spla.LinearOperator((n, n), matvec=m_t, rmatvec=m, dtype=float)
-    return float(spla.onenormest(op, t=2))
+    return float(spla.onenormest(op, t=4))
+
+
+DENSE_MAX = 1200  # systems up to this size get |G| exactly (dense), larger ones an estimate
+
+
+def dense_inverse(fd: FastDiagonalization) -> np.ndarray:
+    """``G`` from a dense (bordered, when singular) system, independent of FD: for a singular
+    operator ``G b`` is the zero-mean solution of ``A x = P b``, ``P`` the area-weighted
+    projection on the range ``{w . b = 0}`` (the solver's contract)."""
+    A = fd.matrix().toarray()
+    n = A.shape[0]
+    if not fd.singular:
+        return np.linalg.inv(A)
+    w = fd.area.ravel()
+    K = np.zeros((n + 1, n + 1))
+    K[:n, :n], K[:n, n], K[n, :n] = A, 1.0, w
+    return np.linalg.solve(K, np.vstack([np.eye(n), np.zeros((1, n))]))[:n]
 
 
 def _timed(fn, repeats: int) -> tuple[object, float]:
@@ -175,7 +196,16 @@ def check_system(op_x, op_y, a: float, c: float, rng: np.random.Generator,
     err = float(np.max(np.abs(x_fd - x_sl)) / nx_sl)
     err_true = float(np.max(np.abs(x_fd - x_true)) / np.max(np.abs(x_true)))
     normA = float(abs(A).sum(axis=1).max())
-    kappa = normA * inverse_norm_inf(fd)
+    n = op_x.m * op_y.m
+    if n <= DENSE_MAX:
+        absG = np.abs(dense_inverse(fd))
+
+        def norm_g(v=None):
+            return float(np.max(absG.sum(axis=1) if v is None else absG @ v))
+    else:
+        def norm_g(v=None):
+            return inverse_norm_inf(fd, v)
+    kappa = normA * norm_g()
     # LAPACK-style a-posteriori bound (FERR): |x_fd - x_splu| <= |G| (|r_fd| + |r_splu| + rho)
     absA = abs(A)
     k = int(np.diff(A.indptr).max()) + 1
@@ -184,13 +214,14 @@ def check_system(op_x, op_y, a: float, c: float, rng: np.random.Generator,
     r_fd = np.abs(A @ x_fd.ravel() - bf)
     r_sl = np.abs(A @ x_sl.ravel() - bf)
     rho = gamma * (absA @ np.abs(x_fd.ravel()) + absA @ np.abs(x_sl.ravel()) + 2 * np.abs(bf))
-    bound = inverse_norm_inf(fd, r_fd + r_sl + rho) / nx_sl
+    bound = norm_g(r_fd + r_sl + rho) / nx_sl
     # Skeel's componentwise condition number cond(A, x) = || |G| |A| |x| || / ||x||
-    skeel = inverse_norm_inf(fd, absA @ np.abs(x_sl.ravel())) / nx_sl
+    skeel = norm_g(absA @ np.abs(x_sl.ravel())) / nx_sl
     return {
         "n": op_x.m * op_y.m, "mode": fd.mode, "singular": fd.singular,
         "residual_fd": res_fd, "residual_splu": res_sl, "err_vs_splu": err,
         "err_vs_true": err_true, "bound": bound, "kappa": kappa, "skeel": skeel,
+        "norms": "exact" if n <= DENSE_MAX else "estimated",
         "t_setup_fd": t_setup, "t_solve_fd": t_fd, "t_fact_splu": t_fact, "t_solve_splu": t_sl,
     }
 
@@ -346,12 +377,14 @@ def _body(ctx):
                         records.append(r)
 
     cols = ["grid", "BCs", "operator", "problem", "unknowns", "singular", "residual FD",
-            "residual splu", "rel error vs splu", "a-posteriori bound", "kappa_inf",
+            "residual splu", "rel error vs splu", "a-posteriori bound", "|G| exact/est.",
+            "kappa_inf",
             "kappa eps", "cond(A,x) (Skeel)", "cond(A,x) eps", "rel error vs x_true",
             "FD setup [ms]", "FD solve [ms]",
             "splu factor [ms]", "splu solve [ms]"]
     rows = [[r["grid"], r["bcs"], r["op"], r["problem"], r["n"], r["singular"],
-             r["residual_fd"], r["residual_splu"], r["err_vs_splu"], r["bound"], r["kappa"],
+             r["residual_fd"], r["residual_splu"], r["err_vs_splu"], r["bound"], r["norms"],
+             r["kappa"],
              r["kappa"] * EPS, r["skeel"], r["skeel"] * EPS, r["err_vs_true"],
              1e3 * r["t_setup_fd"], 1e3 * r["t_solve_fd"],
              1e3 * r["t_fact_splu"], 1e3 * r["t_solve_splu"]] for r in records]

@@ -111,7 +111,7 @@ class DiscIBM:
         self.min_margin_cells = int(min_margin_cells)
         self._L1d = None  # sparse 1D operators of u and v, built on first use
         self.last_box_size = 0
-        self._lu_cache: dict = {}  # frozen geometry and dt (steady solves) reuse the LU
+        self._box_solvers: dict[str, _BoxSolver] = {}
 
     # --- geometry --------------------------------------------------------------------------
     @staticmethod
@@ -159,57 +159,54 @@ class DiscIBM:
 
     # --- implicit forcing -----------------------------------------------------------------
     def _operators(self):
+        """(lower, diag, upper) of the 1D operators ``L = W^-1 S`` of u and v."""
         if self._L1d is None:
+            def tri(op):
+                lower = np.concatenate([[0.0], op.off]) / op.w
+                upper = np.concatenate([op.off, [0.0]]) / op.w
+                return lower, op.diag / op.w, upper
+
             ux, uy = self.B.u_operators()
             vx, vy = self.B.v_operators()
-            self._L1d = {"u": (ux.sparse_L().tocsr(), uy.sparse_L().tocsr()),
-                         "v": (vx.sparse_L().tocsr(), vy.sparse_L().tocsr())}
+            self._L1d = {"u": (tri(ux), tri(uy)), "v": (tri(vx), tri(vy))}
         return self._L1d
 
-    def _box(self, comp: str, xc: float, yc: float, reach: float) -> tuple[slice, slice]:
-        (x0, x1), (y0, y1) = (self._u_x, self._u_y) if comp == "u" else (self._v_x, self._v_y)
-        ib = self._range(x0, x1, xc - reach, xc + reach)
-        jb = self._range(y0, y1, yc - reach, yc + reach)
-        return ib, jb
-
     def _implicit_component(self, comp: str, q: np.ndarray, xc: float, yc: float,
-                            target, c: float, dt: float, reach: float):
-        """Correct the unknowns of ``q`` (u or v, padded) in place; return ``dt f`` and the
-        box (slices into the unknowns) with its node positions and volumes."""
-        import scipy.sparse as sp
-        import scipy.sparse.linalg as spla
-
-        ib, jb = self._box(comp, xc, yc, reach)
+                            target, c: float, reach: float):
+        """Correct the unknowns of ``q`` (u or v, padded) in place; return ``dt f`` on the
+        box with the box's node positions and volumes."""
+        bs = self._box_solvers.get(comp)
         (x0, x1), (y0, y1) = (self._u_x, self._u_y) if comp == "u" else (self._v_x, self._v_y)
+        # the region the correction must cover, clipped to the unknowns' extent
+        need = (max(xc - reach, x0[0]), min(xc + reach, x1[-1]),
+                max(yc - reach, y0[0]), min(yc + reach, y1[-1]))
+        if bs is None or not bs.covers(need):
+            # a little slack, so that the box (and its LU) lives for many steps
+            pad = 0.25 * (reach - self.radius) + 0.3 * self.radius + 2.0 * self._cell_near(xc, yc)
+            ib = self._range(x0, x1, need[0] - pad, need[1] + pad)
+            jb = self._range(y0, y1, need[2] - pad, need[3] + pad)
+            tx, ty = self._operators()[comp]
+            bs = _BoxSolver(ib, jb, tx, ty, (x0, x1, y0, y1))
+            self._box_solvers[comp] = bs
+        ib, jb = bs.ib, bs.jb
         phi = rectangle_fraction(x0[ib, None], x1[ib, None], y0[None, jb], y1[None, jb],
                                  xc, yc, self.radius)
-        Lx, Ly = self._operators()[comp]
-        nbx, nby = ib.stop - ib.start, jb.stop - jb.start
-        H = sp.identity(nbx * nby, format="csr") - c * (
-            sp.kron(Lx[ib, ib], sp.identity(nby), format="csr")
-            + sp.kron(sp.identity(nbx), Ly[jb, jb], format="csr"))
-        ph = phi.ravel()
-        hd = H.diagonal()
-        key = (comp, xc, yc, c, ib.start, ib.stop, jb.start, jb.stop)
-        lu = self._lu_cache.get(key)
-        if lu is None:
-            M = (sp.diags(1.0 - ph) @ H + sp.diags(ph * hd)).tocsc()
-            lu = spla.splu(M, permc_spec="COLAMD")
-            self._lu_cache = {k: v for k, v in self._lu_cache.items() if k[0] != comp}
-            self._lu_cache[key] = lu
         s = self.su if comp == "u" else self.sv
         qb = q[s[0].start + ib.start:s[0].start + ib.stop,
                s[1].start + jb.start:s[1].start + jb.stop]
         pos = (self._u_pos if comp == "u" else self._v_pos)
         X, Y = pos[0][ib, None], pos[1][None, jb]
         tgt = np.broadcast_to(target(X, Y), qb.shape)
-        rhs = ph * hd * (tgt - qb).ravel()
-        e = lu.solve(rhs)
-        qb += e.reshape(qb.shape)
-        dtf = (H @ e).reshape(qb.shape)
-        dV = np.outer(x1[ib] - x0[ib], y1[jb] - y0[jb])
-        self.last_box_size += nbx * nby
-        return dtf, X, Y, dV
+        e, dtf = bs.solve(phi, c, tgt - qb)
+        qb += e
+        self.last_box_size += qb.size
+        return dtf, X, Y, bs.dV
+
+    def _cell_near(self, xc: float, yc: float) -> float:
+        gx, gy = self.grid.x, self.grid.y
+        i = int(np.clip(np.searchsorted(gx.faces, xc) - 1, 0, gx.n - 1))
+        j = int(np.clip(np.searchsorted(gy.faces, yc) - 1, 0, gy.n - 1))
+        return float(max(gx.widths[i], gy.widths[j]))
 
     def _force_implicit(self, u, v, xc, yc, U, V, omega, dt, c):
         h = max(float(self.grid.x.widths.max()), float(self.grid.y.widths.max()))
@@ -224,9 +221,9 @@ class DiscIBM:
         reach = max(reach, self.radius + max(hx, hy)) if h > 0 else reach
         self.last_box_size = 0
         dfu, Xu, Yu, dVu = self._implicit_component(
-            "u", u, xc, yc, lambda X, Y: U - omega * (Y - yc), c, dt, reach)
+            "u", u, xc, yc, lambda X, Y: U - omega * (Y - yc), c, reach)
         dfv, Xv, Yv, dVv = self._implicit_component(
-            "v", v, xc, yc, lambda X, Y: V + omega * (X - xc), c, dt, reach)
+            "v", v, xc, yc, lambda X, Y: V + omega * (X - xc), c, reach)
         s = -self.rho_f * self.factor / dt
         Fx = s * np.sum(dfu * dVu)
         Fy = s * np.sum(dfv * dVv)
@@ -276,3 +273,100 @@ class DiscIBM:
         if self.mirror:
             Px, L = 0.0, 0.0
         return np.array([Px, Py, L])
+
+
+class _BoxSolver:
+    """The implicit forcing problem on a fixed box of unknowns.
+
+    ``M e = Phi diag(H) r`` with ``M = (1 - Phi) H + Phi diag(H)``, ``H = I - c K`` and ``K``
+    the box's 5-point Laplacian (homogeneous data outside the box). ``M`` has the diagonal
+    of ``H`` and the off-diagonals of ``H`` scaled by ``1 - phi`` of their row. Ordered with
+    the shorter box dimension inside, it is a band matrix of half-bandwidth
+    ``min(nbx, nby)``: assembled directly from the 1D stencils and factorized by LAPACK's
+    banded LU (``dgbtrf``, partial pivoting), no sparse-matrix machinery per step. The
+    factorization is reused while ``phi`` and ``c`` are unchanged (steady solves).
+    """
+
+    def __init__(self, ib: slice, jb: slice, tri_x, tri_y, bounds):
+        self.ib, self.jb = ib, jb
+        nbx, nby = ib.stop - ib.start, jb.stop - jb.start
+        self.shape = (nbx, nby)
+        self.inner_y = nby <= nbx  # inner (fast) index of the ordering
+        def cut(t, s):  # the box's own operator: no coupling to nodes outside it
+            lower, diag, upper = (a[s].copy() for a in t)
+            lower[0] = upper[-1] = 0.0
+            return lower, diag, upper
+
+        self.tx, self.ty = cut(tri_x, ib), cut(tri_y, jb)  # (lower, diag, upper) each
+        x0, x1, y0, y1 = bounds
+        self.dV = np.outer(x1[ib] - x0[ib], y1[jb] - y0[jb])
+        self.box = (x0[ib.start], x1[ib.stop - 1], y0[jb.start], y1[jb.stop - 1])
+        self.Kdiag = self.tx[1][:, None] + self.ty[1][None, :]
+        self._lu = None
+        self._lu_key = None
+        self.n_factorizations = 0
+
+    def covers(self, need) -> bool:
+        x0, x1, y0, y1 = self.box
+        return need[0] >= x0 and need[1] <= x1 and need[2] >= y0 and need[3] <= y1
+
+    def apply_K(self, e: np.ndarray) -> np.ndarray:
+        """``K e`` on the box (zero outside), e of shape (nbx, nby)."""
+        (lx, dx_, ux), (ly, dy_, uy) = self.tx, self.ty
+        Ke = (dx_[:, None] + dy_[None, :]) * e
+        Ke[1:, :] += lx[1:, None] * e[:-1, :]
+        Ke[:-1, :] += ux[:-1, None] * e[1:, :]
+        Ke[:, 1:] += ly[None, 1:] * e[:, :-1]
+        Ke[:, :-1] += uy[None, :-1] * e[:, 1:]
+        return Ke
+
+    def _factor(self, phi: np.ndarray, c: float):
+        from scipy.linalg.lapack import dgbtrf
+
+        (lx, dx_, ux), (ly, dy_, uy) = self.tx, self.ty
+        w = 1.0 - phi  # (nbx, nby): off-diagonal scaling of each row
+        diag = 1.0 - c * self.Kdiag
+        # neighbours of row (i, j): x-1, x+1, y-1, y+1 coefficients of M
+        cxm = -c * w * lx[:, None]
+        cxp = -c * w * ux[:, None]
+        cym = -c * w * ly[None, :]
+        cyp = -c * w * uy[None, :]
+        if self.inner_y:
+            nb, order = self.shape[1], (diag, cym, cyp, cxm, cxp)
+        else:  # transpose: x is the inner index
+            nb = self.shape[0]
+            order = tuple(a.T for a in (diag, cxm, cxp, cym, cyp))
+        d, im, ip, om, op = (np.ascontiguousarray(a).ravel() for a in order)
+        n = d.size
+        kl = ku = nb
+        ab = np.zeros((2 * kl + ku + 1, n), order="F")
+        base = kl + ku  # A[i, j] is stored at ab[base + i - j, j]
+        ab[base, :] = d
+        ab[base - 1, 1:] = ip[:-1]  # A[j-1, j]: row j-1's inner +1 neighbour
+        ab[base + 1, :-1] = im[1:]  # A[j+1, j]: row j+1's inner -1 neighbour
+        ab[base - nb, nb:] = op[:-nb]  # A[j-nb, j]: outer +1
+        ab[base + nb, :-nb] = om[nb:]  # A[j+nb, j]: outer -1
+        lu, piv, info = dgbtrf(ab, kl, ku, overwrite_ab=True)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"implicit forcing matrix is singular (info={info})")
+        self.n_factorizations += 1
+        return lu, piv, kl, ku
+
+    def solve(self, phi: np.ndarray, c: float, diff: np.ndarray):
+        from scipy.linalg.lapack import dgbtrs
+
+        key = (c, phi.tobytes())
+        if self._lu is None or key != self._lu_key:
+            self._lu = self._factor(phi, c)
+            self._lu_key = key
+        lu, piv, kl, ku = self._lu
+        hd = 1.0 - c * self.Kdiag
+        rhs = phi * hd * diff
+        b = rhs if self.inner_y else rhs.T
+        x, info = dgbtrs(lu, kl, ku, np.ascontiguousarray(b).ravel(), piv)
+        e = x.reshape(b.shape)
+        if not self.inner_y:
+            e = e.T
+        e = np.ascontiguousarray(e)
+        dtf = e - c * self.apply_K(e)
+        return e, dtf

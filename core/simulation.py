@@ -43,6 +43,8 @@ SERIES_KEYS = ("t", "x", "y", "u", "v", "omega", "gap", "delta_n", "Fx", "Fy", "
 CFL_STABLE = 1.0  # AB2/CN: above this the explicit advection is no longer stable
 CFL_RUNAWAY = 5.0  # an adaptive run whose CFL exceeds this has blown up
 GROWTH = 1.2  # largest step-to-step growth of dt (keeps AB2 variable-step accurate)
+HOLD = 1.25  # dt is kept until the limits allow this much more
+SHRINK = 0.9  # a dt that must decrease goes this much below its limit
 
 
 class SimulationError(RuntimeError):
@@ -202,7 +204,12 @@ class Simulation:
             raise SimulationError("nothing limits the time step here (no advection, no moving "
                                   "body): set [run] dt or dt_max", kind="refused")
         if self.dt_prev is not None:
-            dt = min(dt, GROWTH * self.dt_prev)
+            # hysteresis: keep dt while it is allowed and not much below what is allowed;
+            # a constant dt keeps the implicit operators (and their factorizations) valid
+            if dt >= self.dt_prev:
+                dt = self.dt_prev if dt < HOLD * self.dt_prev else min(dt, GROWTH * self.dt_prev)
+            else:
+                dt = SHRINK * dt
         if st.stop != "steady":
             dt = min(dt, st.t_end - self.state.t)
         return dt

@@ -186,7 +186,7 @@ def _geometric_widths(h0: float, h1: float, ratio: float) -> np.ndarray:
     The number of cells is the smallest that keeps the ratio at most ``ratio``; the actual
     ratio is then slightly smaller so that the sequence lands exactly on h1.
     """
-    if np.isclose(h0, h1, rtol=1e-12):
+    if np.isclose(h0, h1, rtol=1e-12, atol=0.0):
         return np.empty(0)
     steps = int(np.ceil(abs(np.log(h1 / h0)) / np.log(ratio) - 1e-9))
     q = (h1 / h0) ** (1.0 / steps)
@@ -210,22 +210,9 @@ def _geometric_tail(h: float, length: float, ratio: float) -> np.ndarray:
     return w * (length / w.sum())
 
 
-def banded_axis(
-    lo: float,
-    hi: float,
-    bands: list[tuple[float, float, float]],
-    ratio: float = 1.1,
-    bc_lo: str = "wall",
-    bc_hi: str = "wall",
-) -> Axis:
-    """Uniform bands joined by geometric stretching at a ratio of at most ``ratio``.
-
-    ``bands`` is a list of ``(start, end, h)``: cells of width about ``h`` uniformly filling
-    ``[start, end]`` (``end`` is extended if the stretching needs room). The first band
-    starts at ``lo``. Between bands, and after the last band up to ``hi``, widths grow
-    geometrically up to ``hi``, with the growth factor adjusted (never above ``ratio``) so
-    that the last face lands exactly on ``hi``.
-    """
+def band_widths(lo: float, bands: list[tuple[float, float, float]], ratio: float
+                ) -> tuple[list[float], float]:
+    """Cell widths of the bands and their geometric transitions, and where they end."""
     if ratio <= 1.0:
         raise ValueError(f"stretching ratio must be > 1 (got {ratio})")
     widths: list[float] = []
@@ -242,6 +229,26 @@ def banded_axis(
         m = max(1, int(round((end - pos) / h)))
         widths.extend([h] * m)
         pos += m * h
+    return widths, pos
+
+
+def banded_axis(
+    lo: float,
+    hi: float,
+    bands: list[tuple[float, float, float]],
+    ratio: float = 1.1,
+    bc_lo: str = "wall",
+    bc_hi: str = "wall",
+) -> Axis:
+    """Uniform bands joined by geometric stretching at a ratio of at most ``ratio``.
+
+    ``bands`` is a list of ``(start, end, h)``: cells of width about ``h`` uniformly filling
+    ``[start, end]`` (``end`` is extended if the stretching needs room). The first band
+    starts at ``lo``. Between bands, and after the last band up to ``hi``, widths grow
+    geometrically up to ``hi``, with the growth factor adjusted (never above ``ratio``) so
+    that the last face lands exactly on ``hi``.
+    """
+    widths, pos = band_widths(lo, bands, ratio)
     if pos < hi:
         widths.extend(_geometric_tail(widths[-1], hi - pos, ratio))
     faces = lo + np.concatenate([[0.0], np.cumsum(widths)])
@@ -249,6 +256,34 @@ def banded_axis(
     if faces[-2] >= hi:
         raise ValueError("bands extend beyond the axis' high end")
     return Axis(faces, bc_lo, bc_hi)
+
+
+FILM_FACTOR = 3.0  # the uniform wall band covers the lubrication film up to 3 eta R
+
+
+def rebound_bands(radius: float, eta: float, y_release: float,
+                  cells_per_diameter: float = 30.0, gap_cells: int = 20,
+                  x_gap_cells_per_radius: float = 100.0):
+    """Bands ``(start, end, h)`` in x and y of the rebound grid (coordinates from the
+    symmetry line and from the wall).
+
+    The uniform wall band has ``gap_cells`` cells across ``eta R`` and extends to
+    ``FILM_FACTOR eta R``; the fine x band covers the lubrication neck,
+    ``|x| < max(0.3 R, 2 sqrt(2 eta) R)``. Stopping the fine band at ``eta R`` (the seed's
+    "20 cells in y < 0.01 R") leaves the film at ``x ~ sqrt(2 R h)`` in cells stretched at
+    the ratio, about 10 cells across the local gap whatever ``gap_cells`` is: the
+    Jeffrey-Onishi force at d/a = 1.1 then stalls at -4 to -5 % under refinement, against
+    -0.1 % with the film band (measured; see ``stokes-cylinder-wall``).
+    """
+    d = 2.0 * radius
+    h_body = d / cells_per_diameter
+    h_wall = min(eta * radius / gap_cells, h_body)
+    film = FILM_FACTOR * eta * radius
+    ybands = [(0.0, film, h_wall), (film, y_release + 1.5 * radius, h_body)]
+    h_neck = min(radius / x_gap_cells_per_radius, h_body)
+    neck = max(0.3, 2.0 * np.sqrt(2.0 * eta)) * radius
+    xbands = [(0.0, neck, h_neck), (neck, max(1.5 * radius, neck + h_body), h_body)]
+    return xbands, ybands
 
 
 def rebound_grid(
@@ -266,22 +301,14 @@ def rebound_grid(
 ) -> Grid:
     """The seed's half-domain grid for a disc settling on the wall ``y = 0``.
 
-    - y: ``gap_cells`` uniform cells across the cut-off ``eta R`` at the wall, geometric
-      stretching up to ``D / cells_per_diameter``, uniform along the fall path up to
-      ``y_release + 1.5 R``, stretching to ``y_extent``.
-    - x: a fine band ``|x| < 0.3 R`` (lubrication neck, width ~ sqrt(2 R h)) with
-      ``x_gap_cells_per_radius`` cells per radius, stretching to the body spacing, a
-      uniform band up to ``1.5 R``, stretching to ``x_extent``.
+    Uniform bands (``rebound_bands``) at the wall and along the fall path up to
+    ``y_release + 1.5 R``, and around the body in x, joined and continued to the domain's
+    ends by geometric stretching at most ``ratio``.
     """
-    d = 2.0 * radius
-    h_body = d / cells_per_diameter
-    h_wall = eta * radius / gap_cells
-    ybands = [(0.0, eta * radius, h_wall), (eta * radius, y_release + 1.5 * radius, h_body)]
-    y_axis = banded_axis(0.0, y_extent, ybands, ratio, *bc_y)
-    h_neck = min(radius / x_gap_cells_per_radius, h_body)
-    xbands = [(0.0, 0.3 * radius, h_neck), (0.3 * radius, 1.5 * radius, h_body)]
-    x_axis = banded_axis(0.0, x_extent, xbands, ratio, *bc_x)
-    return Grid(x_axis, y_axis)
+    xbands, ybands = rebound_bands(radius, eta, y_release, cells_per_diameter, gap_cells,
+                                   x_gap_cells_per_radius)
+    return Grid(banded_axis(0.0, x_extent, xbands, ratio, *bc_x),
+                banded_axis(0.0, y_extent, ybands, ratio, *bc_y))
 
 
 def seed_grid(radius: float = 1.0, eta: float = 0.01, **kw) -> Grid:

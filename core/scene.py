@@ -747,35 +747,30 @@ def _viscosity_from_stokes(fluid: Fluid, body: Body, dom: Domain) -> float:
 # --- grid size in closed form (nothing allocated) -------------------------------------------
 
 def _banded_count(lo: float, hi: float, bands, ratio: float) -> tuple[int, float]:
-    """Cells of ``core.grid.banded_axis(lo, hi, bands, ratio)`` and where its bands end,
-    computed in closed form (the same rounding rules), without building the axis."""
-    n, pos, last = 0, lo, None
-    for _start, end, h in bands:
-        if last is not None and not abs(last - h) <= 1e-8 + 1e-12 * abs(h):  # np.isclose
-            steps = math.ceil(abs(math.log(h / last)) / math.log(ratio) - 1e-9)
-            q = (h / last) ** (1.0 / steps)
-            n += steps - 1
-            pos += last * (steps - 1 if q == 1 else q * (q ** (steps - 1) - 1) / (q - 1))
-        m = max(1, int(round((end - pos) / h)))
-        n, pos, last = n + m, pos + m * h, h
-    if pos < hi:
-        length = hi - pos
-        m = math.ceil(math.log(1 + length * (ratio - 1) / (last * ratio)) / math.log(ratio)
-                      - 1e-12)
-        n += max(1, m)
-    return n, pos
+    """Cells of ``core.grid.banded_axis(lo, hi, bands, ratio)`` and where its bands end.
+
+    A rough count (band lengths over their spacing) guards against absurd requests; below
+    that the 1D widths themselves are built (a few thousand numbers), so the count is exact.
+    """
+    from core.grid import _geometric_tail, band_widths
+
+    rough = sum((end - start) / h for start, end, h in bands)
+    if rough > 1e8:
+        return int(rough), bands[-1][1]
+    try:
+        widths, pos = band_widths(lo, [tuple(b) for b in bands], ratio)
+    except ValueError:  # malformed bands: reported by the band checks, count roughly
+        return int(rough) + 1, bands[-1][1]
+    tail = _geometric_tail(widths[-1], hi - pos, ratio).size if pos < hi else 0
+    return len(widths) + tail, pos
 
 
 def _rebound_bands(grid: GridSpec, dom: Domain, body: Body, contact: Contact):
     """The bands of ``core.grid.rebound_grid``, in coordinates relative to (x_min, y_min)."""
-    r = body.radius
-    h_body = 2.0 * r / grid.cells_per_diameter
-    h_wall = contact.eta * r / grid.gap_cells
-    h_neck = min(r / grid.x_gap_cells_per_radius, h_body)
-    y_release = body.y - dom.y_min
-    ybands = [(0.0, contact.eta * r, h_wall), (contact.eta * r, y_release + 1.5 * r, h_body)]
-    xbands = [(0.0, 0.3 * r, h_neck), (0.3 * r, 1.5 * r, h_body)]
-    return xbands, ybands
+    from core.grid import rebound_bands
+
+    return rebound_bands(body.radius, contact.eta, body.y - dom.y_min,
+                         grid.cells_per_diameter, grid.gap_cells, grid.x_gap_cells_per_radius)
 
 
 def grid_shape(scene: Scene) -> tuple[int, int]:

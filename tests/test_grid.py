@@ -24,7 +24,7 @@ def test_seed_domain_and_boundaries(seed):
     assert seed.x.faces[0] == 0.0 and seed.x.faces[-1] == 20.0
     assert seed.y.faces[0] == 0.0 and seed.y.faces[-1] == 100.0
     assert (seed.x.lo, seed.x.hi, seed.y.lo, seed.y.hi) == ("symmetry", "wall", "wall", "wall")
-    assert seed.shape == (94, 1460)
+    assert seed.shape == (94, 1500)  # 1460 before the wall band covered the film (3 eta R)
 
 
 def test_seed_twenty_cells_across_the_cutoff(seed):

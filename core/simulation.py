@@ -496,3 +496,22 @@ def _atomic_write(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
+
+
+def run_scene(scene, out_dir: str | Path | None = None, progress: bool = False,
+              checkpoint: str | Path | None = None) -> dict[str, Any]:
+    """Build and run a scene; return its results (and write them if ``out_dir``).
+
+    A run that stops for a stated reason (``SimulationError``: blow-up, wall reached,
+    unstable forced step) returns a record with that status instead of raising, so sweeps
+    record it; ``checkpoint`` resumes from a checkpoint file of the same scene.
+    """
+    sim = Simulation.from_scene(scene)
+    if checkpoint is not None and Path(checkpoint).exists():
+        sim.load_checkpoint(checkpoint)
+    try:
+        res = sim.run(out_dir=out_dir, progress=progress)
+    except SimulationError:
+        res = sim.results()
+    res["scene_hash"] = scene.hash()
+    return res

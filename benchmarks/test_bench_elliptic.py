@@ -12,9 +12,9 @@ records the grid (``nx, ny, n_cells``) and the normwise backward error it reache
 pyamg, two ways:
 
 - ``pyamg-core``: ``core.elliptic.PyamgSolver`` as it is (smoothed aggregation, default
-  strength of connection, CG). On the seed grid it stagnates (backward error ~2e-6 after its
-  500 iterations, whatever ``tol``), so it cannot be timed "to the same residual"; it is
-  run once, and its residual is recorded as it is.
+  strength of connection, CG). On the seed grid it stagnates (backward error 1e-7 to 2e-6
+  after its 500 iterations, whatever ``tol``), so it cannot be timed "to the same
+  residual"; it is run once, and its residual is recorded as it is.
 - ``pyamg-sa-theta0.25``: the same symmetrized system with strength
   ``("symmetric", {"theta": 0.25})``, which does converge. Its ``tol`` is the largest of
   1e-12 ... 1e-15 for which its backward error is within 10x of FD's (chosen before the
@@ -122,7 +122,13 @@ def grid_info(P) -> dict:
 
 
 def finish(benchmark, P, x, **extra):
+    from threadpoolctl import threadpool_info
+
     benchmark.extra_info.update(grid_info(P))
+    benchmark.extra_info["numba_threads"] = numba.get_num_threads()
+    benchmark.extra_info["blas_threads"] = ", ".join(
+        f"{i['filepath'].rsplit('/', 1)[-1]}: {i['num_threads']}"
+        for i in threadpool_info() if i.get("user_api") == "blas")
     benchmark.extra_info["residual"] = backward_error(P["A"], x, P["b"])
     benchmark.extra_info["rel_diff_vs_fd"] = float(
         np.max(np.abs(x - P["x_fd"])) / np.max(np.abs(P["x_fd"])))
@@ -136,23 +142,25 @@ def test_bench_poisson_fd(benchmark, cpd):
     fd, b = P["fd"], P["b"]
     x = benchmark.pedantic(fd.solve, args=(b,), rounds=30, iterations=1, warmup_rounds=2)
     finish(benchmark, P, x, solver="fast-diagonalization", setup_s=P["fd_setup_s"],
-           numba_threads=numba.get_num_threads(), threading_layer=numba.threading_layer())
+           threading_layer=numba.threading_layer())
 
 
-def test_bench_poisson_fd_numba_single_thread(benchmark):
-    """Same solve with numba limited to one thread at run time (numba.set_num_threads): on a
-    2-core machine OpenBLAS's threads (the dense eigenvector products) and numba's OpenMP
-    pool (the Thomas sweeps) otherwise compete."""
+def test_bench_poisson_fd_two_threads(benchmark):
+    """Same solve with 2 BLAS + 2 numba threads (``core.set_threads(2)``; the core's default
+    is one of each). On this 2-core machine, shared with other jobs, OpenBLAS's threads (the
+    dense eigenvector products) and numba's OpenMP pool (the Thomas sweeps) compete."""
+    import core
+
     P = problem(SEED)
     benchmark.group = f"poisson-seed-grid-cpd{SEED}"
     fd, b = P["fd"], P["b"]
     n0 = numba.get_num_threads()
-    numba.set_num_threads(1)
+    core.set_threads(2)
     try:
         x = benchmark.pedantic(fd.solve, args=(b,), rounds=30, iterations=1, warmup_rounds=2)
+        finish(benchmark, P, x, solver="fast-diagonalization (2 threads)")
     finally:
-        numba.set_num_threads(n0)
-    finish(benchmark, P, x, solver="fast-diagonalization (numba 1 thread)", numba_threads=1)
+        core.set_threads(n0)
 
 
 @pytest.mark.parametrize("cpd", list(SIZES))

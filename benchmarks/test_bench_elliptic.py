@@ -2,7 +2,7 @@
 pre-factorized sparse LU (``splu``, factorization outside the timing) and against algebraic
 multigrid (``pyamg``, to the same backward error), at three resolutions of the seed's grid
 (15, 30 and 60 cells per diameter with 10, 20 and 40 cells across the cut-off; 30/20 is
-``seed_grid()``, 94 x 1460 cells).
+``seed_grid()``, 94 x 1500 cells).
 
 Problem: the singular Neumann Poisson problem of the projection, ``L x = b``, with a
 compatible right-hand side ``b = A x_true`` (``x_true`` random, zero mean). Every benchmark

@@ -6,7 +6,7 @@ Laplacian with the boundary conditions of ``core.boundaries`` (wall, symmetry, p
 chosen per side). Two problems per operator: Poisson (``a = 0, c = -1``, i.e. ``L x = b``,
 the projection's problem; singular for the pressure and for fully periodic velocity
 operators) and Helmholtz (``a = 1, c > 0``, the viscous predictor's). Grids: the seed's
-grid (``seed_grid()``, 94 x 1460 cells, widths from 5e-4 to 1.7, operator entries spanning
+grid (``seed_grid()``, 94 x 1500 cells, widths from 5e-4 to 1.7, operator entries spanning
 about ten decades) and random stretched grids (random sizes, random widths: a random walk in
 log-width, and, on some, independent widths with ratios up to 10), for each of the 25
 per-axis BC mixes.

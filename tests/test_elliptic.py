@@ -185,8 +185,10 @@ def test_fd_agrees_with_splu_and_pyamg_within_forward_bound(sys_):
 
 def test_fd_matches_splu_on_seed_grid_within_forward_bound():
     """Seed grid, singular Poisson: FD and splu agree within the LAPACK-style bound
-    ``|| |G| (|r_fd| + |r_splu| + rho) || / ||x||``, ``|| |G| v ||`` by Higham's estimator
-    (the poisson-exact case's ``inverse_norm_inf``); measured about 1e-11."""
+    ``|| |G| (|r_fd| + |r_splu| + rho) || / ||x||``, and FD is within its own bound of
+    ``x_true``; ``|| |G| v ||`` by Higham's estimator (the poisson-exact case's
+    ``inverse_norm_inf``). Measured: FD vs splu ~1e-10 (splu, which pins one unknown, is the
+    less accurate of the two), FD vs x_true ~1e-11."""
     from verification.cases.poisson_exact import inverse_norm_inf
 
     grid = seed_grid()
@@ -194,14 +196,16 @@ def test_fd_matches_splu_on_seed_grid_within_forward_bound():
     fd = FastDiagonalization(*ops, 0.0, -1.0)
     A, x_true, b = manufactured(fd, np.random.default_rng(11))
     x_fd, x_sl = fd.solve(b), SpluSolver(*ops, 0.0, -1.0).solve(b)
-    err = np.max(np.abs(x_fd - x_sl)) / np.max(np.abs(x_sl))
     absA, bf = abs(A), b.ravel()
     gamma = 6 * EPS / (1 - 6 * EPS)
-    v = sum(np.abs(A @ x.ravel() - bf) + gamma * (absA @ np.abs(x.ravel()) + np.abs(bf))
-            for x in (x_fd, x_sl))
-    bound = inverse_norm_inf(fd, v) / np.max(np.abs(x_sl))
-    assert err <= bound
-    assert err <= 1e-9  # and small in absolute terms (cond(A, x) eps ~ 4e-10)
+
+    def v(x):
+        return np.abs(A @ x.ravel() - bf) + gamma * (absA @ np.abs(x.ravel()) + np.abs(bf))
+
+    err = np.max(np.abs(x_fd - x_sl)) / np.max(np.abs(x_sl))
+    assert err <= inverse_norm_inf(fd, v(x_fd) + v(x_sl)) / np.max(np.abs(x_sl))
+    err_true = np.max(np.abs(x_fd - x_true)) / np.max(np.abs(x_true))
+    assert err_true <= inverse_norm_inf(fd, v(x_fd)) / np.max(np.abs(x_true))
 
 
 def test_set_coefficients_equals_fresh_solver():

@@ -41,8 +41,9 @@ Checks.
   normwise ``kappa_inf = ||A||_inf ||G||_inf`` and Skeel's
   ``cond(A, x) = || |G||A||x| ||_inf / ||x||_inf`` are tabulated with ``error / (cond eps)``.
   On the seed grid's singular Poisson problem ``kappa_inf`` is about 2e10 (``kappa eps`` ~
-  5e-6) but ``cond(A, x)`` about 2e6: the forward error is a few percent of
-  ``cond(A, x) eps``, about 1e-11.
+  5e-6) but ``cond(A, x)`` a few 1e6: the forward error FD vs splu is below
+  ``cond(A, x) eps`` (~1e-9); FD against ``x_true`` is more accurate than splu (which pins
+  one unknown to fix the null space).
 - Divergence after a projection on the seed grid, relative to the local cell size:
   ``rel_div = max_ij |(D u)_ij| min(dx_i, dy_j) / max(||u||_inf, ||v||_inf)`` (the
   divergence in units of velocity per cell size; ``eps`` is the round-off floor for

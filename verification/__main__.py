@@ -4,9 +4,13 @@
     python -m verification report [--tier quick|full] [--cases ID,...] [--fresh]
                                   [--reports-dir reports] [--cache-dir .cache/verify]
 
+    python -m verification sweep  SPEC.toml [--scheduler tcp://host:port] [--workers N]
+                                  [--out DIR] [--fresh] [--cache-dir .cache/sweeps]
+
 ``run`` writes results.json only. ``report`` builds the versioned report (see
 verification/REPORT.md). Both exit non-zero if a case they ran failed; the report is
-written anyway.
+written anyway. ``sweep`` runs a user-defined sweep (verification/SWEEPS.md) and writes
+DIR/sweep.json and DIR/sweep.csv; it exits 1 if a run raised, 2 for an invalid spec.
 """
 
 from __future__ import annotations
@@ -42,6 +46,20 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--cache-dir", default=".cache/verify", help="result cache (not in git)")
     rep.add_argument("--raw-dir", default="out/raw", help="large raw outputs (not in git)")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    sw = sub.add_parser("sweep", help="run a sweep spec (verification/SWEEPS.md) and write "
+                                      "sweep.json and sweep.csv")
+    sw.add_argument("spec", help="sweep spec (TOML), e.g. scenes/sweeps/e-st-quick.toml")
+    sw.add_argument("--scheduler", default=None,
+                    help="dask scheduler address tcp://host:port (default: local processes)")
+    sw.add_argument("--workers", type=int, default=None,
+                    help="local worker processes (default: os.cpu_count())")
+    sw.add_argument("--out", default=None, help="output folder (default: the spec's "
+                                                "[output] dir, else out/sweeps/<name>)")
+    sw.add_argument("--fresh", action="store_true", help="ignore cached results: run all")
+    sw.add_argument("--cache-dir", default=None,
+                    help="result cache (default: .cache/sweeps in the checkout, not in git)")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
 
     if args.command == "run":
@@ -69,7 +87,38 @@ def main(argv: list[str] | None = None) -> int:
         if out.missing:
             print("not in this report (not run at this tier): " + ", ".join(out.missing))
         return out.exit_code
+    if args.command == "sweep":
+        return _sweep(args)
     return 2
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from verification import sweep
+
+    if args.workers is not None and args.workers < 1:
+        print("error: --workers must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        spec = sweep.load_spec(args.spec)
+    except sweep.SweepSpecError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    cache_dir = Path(args.cache_dir) if args.cache_dir else sweep.CACHE_ROOT
+    try:
+        res, folder = sweep.run_spec(spec, scheduler=args.scheduler, workers=args.workers,
+                                     out_dir=args.out, cache_dir=cache_dir, fresh=args.fresh,
+                                     progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print("interrupted: every finished run is cached; run the same command again to "
+              "resume", file=sys.stderr)
+        return 130
+    print(f"sweep {spec.name}: {len(res)} points ({res.n_ran} ran, {res.n_cached} cached, "
+          f"{res.n_failed} failed) in {res.wall_time_s:.1f} s -> {folder}/sweep.json, "
+          f"sweep.csv")
+    for j, (r, inf) in enumerate(zip(res, res.info, strict=True)):
+        if inf["origin"] == "failed":
+            print(f"  point #{j + 1} failed: {r.get('error')}", file=sys.stderr)
+    return 1 if res.n_failed else 0
 
 
 if __name__ == "__main__":

@@ -12,8 +12,9 @@ records the grid (``nx, ny, n_cells``) and the normwise backward error it reache
 pyamg, two ways:
 
 - ``pyamg-core``: ``core.elliptic.PyamgSolver`` as it is (smoothed aggregation, default
-  strength of connection, CG). On the seed grid it stagnates (backward error 1e-7 to 2e-6
-  after its 500 iterations, whatever ``tol``), so it cannot be timed "to the same
+  strength of connection, CG). On the seed grid it does not converge: CG either stagnates
+  until its 500 iterations or aborts early ("Indefinite preconditioner detected in CG"),
+  backward error 1e-7 to 5e-5 whatever ``tol``, so it cannot be timed "to the same
   residual"; it is run once, and its residual is recorded as it is.
 - ``pyamg-sa-theta0.25``: the same symmetrized system with strength
   ``("symmetric", {"theta": 0.25})``, which does converge. Its ``tol`` is the largest of

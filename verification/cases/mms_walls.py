@@ -190,7 +190,8 @@ def numba_threads(n: int | None):
     The cases measure accuracy, not speed. On the shared 2-core machine the parallel
     kernels' OpenMP threads compete with OpenBLAS's and with other processes: a 32^2 step
     took 10-77 ms on 2 threads against 0.14 ms on one, with bitwise identical results (the
-    kernels parallelize over independent rows). Benchmarks run with the defaults.
+    kernels parallelize over independent rows). The core now defaults to one thread
+    (``core/__init__.py``); this keeps the cases serial whatever ``IBM_SUITE_THREADS`` says.
     """
     import numba
 

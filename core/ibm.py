@@ -182,7 +182,7 @@ class DiscIBM:
                 max(yc - reach, y0[0]), min(yc + reach, y1[-1]))
         if bs is None or not bs.covers(need):
             # a little slack, so that the box (and its LU) lives for many steps
-            pad = 0.25 * (reach - self.radius) + 0.3 * self.radius + 2.0 * self._cell_near(xc, yc)
+            pad = 2.0 * self._cell_near(xc, yc)
             ib = self._range(x0, x1, need[0] - pad, need[1] + pad)
             jb = self._range(y0, y1, need[2] - pad, need[3] + pad)
             tx, ty = self._operators()[comp]
@@ -283,9 +283,13 @@ class _BoxSolver:
     of ``H`` and the off-diagonals of ``H`` scaled by ``1 - phi`` of their row. Ordered with
     the shorter box dimension inside, it is a band matrix of half-bandwidth
     ``min(nbx, nby)``: assembled directly from the 1D stencils and factorized by LAPACK's
-    banded LU (``dgbtrf``, partial pivoting), no sparse-matrix machinery per step. The
-    factorization is reused while ``phi`` and ``c`` are unchanged (steady solves).
+    banded LU (``dgbtrf``, partial pivoting), or, past ``BANDED_MAX`` (where dgbtrf slows
+    down sharply: 1.1 s against 24 ms for sparse LU at bandwidth 69, measured), by SuperLU
+    with a minimum-degree ordering. The factorization is reused while ``phi`` and ``c`` are
+    unchanged (steady solves).
     """
+
+    BANDED_MAX = 48  # half-bandwidth up to which LAPACK's banded LU beats sparse LU here
 
     def __init__(self, ib: slice, jb: slice, tri_x, tri_y, bounds):
         self.ib, self.jb = ib, jb
@@ -339,18 +343,31 @@ class _BoxSolver:
         d, im, ip, om, op = (np.ascontiguousarray(a).ravel() for a in order)
         n = d.size
         kl = ku = nb
-        ab = np.zeros((2 * kl + ku + 1, n), order="F")
+        if nb > self.BANDED_MAX:
+            ab = None
+        else:
+            ab = np.zeros((2 * kl + ku + 1, n), order="F")
         base = kl + ku  # A[i, j] is stored at ab[base + i - j, j]
-        ab[base, :] = d
-        ab[base - 1, 1:] = ip[:-1]  # A[j-1, j]: row j-1's inner +1 neighbour
-        ab[base + 1, :-1] = im[1:]  # A[j+1, j]: row j+1's inner -1 neighbour
-        ab[base - nb, nb:] = op[:-nb]  # A[j-nb, j]: outer +1
-        ab[base + nb, :-nb] = om[nb:]  # A[j+nb, j]: outer -1
+        if ab is not None:
+            ab[base, :] = d
+            ab[base - 1, 1:] = ip[:-1]  # A[j-1, j]: row j-1's inner +1 neighbour
+            ab[base + 1, :-1] = im[1:]  # A[j+1, j]: row j+1's inner -1 neighbour
+            ab[base - nb, nb:] = op[:-nb]  # A[j-nb, j]: outer +1
+            ab[base + nb, :-nb] = om[nb:]  # A[j+nb, j]: outer -1
+        if nb > self.BANDED_MAX:
+            # LAPACK's banded LU slows down sharply past this bandwidth: sparse LU instead
+            import scipy.sparse as sp
+            import scipy.sparse.linalg as spla
+
+            M = sp.diags([im[1:], ip[:-1], om[nb:], op[:-nb], d], [-1, 1, -nb, nb, 0],
+                         format="csc")
+            self.n_factorizations += 1
+            return ("sparse", spla.splu(M, permc_spec="MMD_AT_PLUS_A"))
         lu, piv, info = dgbtrf(ab, kl, ku, overwrite_ab=True)
         if info != 0:
             raise np.linalg.LinAlgError(f"implicit forcing matrix is singular (info={info})")
         self.n_factorizations += 1
-        return lu, piv, kl, ku
+        return ("banded", (lu, piv, kl, ku))
 
     def solve(self, phi: np.ndarray, c: float, diff: np.ndarray):
         from scipy.linalg.lapack import dgbtrs
@@ -359,11 +376,15 @@ class _BoxSolver:
         if self._lu is None or key != self._lu_key:
             self._lu = self._factor(phi, c)
             self._lu_key = key
-        lu, piv, kl, ku = self._lu
+        kind, fac = self._lu
         hd = 1.0 - c * self.Kdiag
         rhs = phi * hd * diff
-        b = rhs if self.inner_y else rhs.T
-        x, info = dgbtrs(lu, kl, ku, np.ascontiguousarray(b).ravel(), piv)
+        b = np.ascontiguousarray(rhs if self.inner_y else rhs.T)
+        if kind == "banded":
+            lu, piv, kl, ku = fac
+            x, info = dgbtrs(lu, kl, ku, b.ravel(), piv)
+        else:
+            x = fac.solve(b.ravel())
         e = x.reshape(b.shape)
         if not self.inner_y:
             e = e.T

@@ -100,6 +100,8 @@ class Simulation:
     status: str = "running"
     message: str = ""
     wall_time: float = 0.0
+    _cfl_at: int = -1
+    _cfl_value: float = 0.0
 
     # --- construction ----------------------------------------------------------------------
     @classmethod
@@ -164,9 +166,16 @@ class Simulation:
                 h = min(h, g.x.widths[i])
         return float(h)
 
+    def _cfl_rate(self) -> float:
+        """``max(|u|/dx + |v|/dy)`` of the current state (computed once per step)."""
+        if self._cfl_at != self.state.step:
+            self._cfl_value = self.fluid.max_cfl(self.state, 1.0)
+            self._cfl_at = self.state.step
+        return self._cfl_value
+
     def stable_dt_limit(self) -> float:
         """The largest stable step for the current flow (advective CFL = CFL_STABLE)."""
-        c1 = self.fluid.max_cfl(self.state, 1.0) if self.fluid.advection else 0.0
+        c1 = self._cfl_rate() if self.fluid.advection else 0.0
         return CFL_STABLE / c1 if c1 > 0 else math.inf
 
     def choose_dt(self) -> float:
@@ -175,7 +184,7 @@ class Simulation:
             return min(st.dt, st.t_end - self.state.t) if st.stop != "steady" else st.dt
         lim = [st.dt_max or math.inf]
         if self.fluid.advection:
-            c1 = self.fluid.max_cfl(self.state, 1.0)
+            c1 = self._cfl_rate()
             if c1 > 0:
                 lim.append(st.cfl / c1)
         b, s = self.body, self.body_state
@@ -259,7 +268,7 @@ class Simulation:
             raise SimulationError(f"non-finite velocity or pressure{where}",
                                   step=s.step, t=s.t, kind="blow-up")
         if self.fluid.advection:
-            cfl = self.fluid.max_cfl(s, dt)
+            cfl = self._cfl_rate() * dt
             st = self.settings
             if st.dt is not None and cfl > CFL_STABLE:
                 raise SimulationError(
@@ -293,7 +302,7 @@ class Simulation:
         rec = self.series
         rec["t"].append(s.t)
         rec["dt"].append(dt)
-        rec["cfl"].append(self.fluid.max_cfl(s, dt) if self.fluid.advection else 0.0)
+        rec["cfl"].append(self._cfl_rate() * dt if self.fluid.advection else 0.0)
         if self.body is not None:
             bs, b = self.body_state, self.body
             wall = b.contact.wall_y if b.contact is not None else self.grid.y.faces[0]

@@ -121,10 +121,10 @@ def step_growth(results: dict, stat: str = "median") -> GrowthTable:
         for name, r in items:
             e = r.extra_info
             step = r.stat(stat)
-            # the breakdown is a mean over the rounds; scale it to this statistic
-            mean_total = e.get("step_mean_s") or step
-            ell = e.get("elliptic_s_per_step", math.nan) * step / mean_total
-            ibm = e.get("hook_s_per_step", math.nan) * step / mean_total
+            # the breakdown: shares of the mean step (wall clock, sim.fluid.timings) applied
+            # to this statistic of the benchmark's own clock
+            ell = e.get("elliptic_share", math.nan) * step
+            ibm = e.get("ibm_share", math.nan) * step
             fam_rows.append({"family": fam, "benchmark": name,
                              "cells_per_diameter": e.get("cells_per_diameter"),
                              "nx": e.get("nx"), "ny": e.get("ny"), "n_cells": e["n_cells"],

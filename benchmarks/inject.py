@@ -2,9 +2,10 @@
 
 ``BENCH_INJECT_DELAY="<pattern>:<seconds>[,<pattern>:<seconds>...]"`` makes every call of
 the function timed by the ``benchmark`` fixture of the matching tests take ``seconds``
-longer (a busy wait inside the timed region, so the slowdown is seen exactly as a slower
-implementation would be). ``<pattern>`` is an ``fnmatch`` pattern matched against the test's
-name (``test_bench_kernel[divergence-numba-small]``) and its node id
+longer: a busy wait of that much CPU time inside the timed region, so that the CPU-time
+and the wall-time clocks both see the slowdown exactly as they would see a slower
+implementation. ``<pattern>`` is an ``fnmatch`` pattern matched against the test's name
+(``test_bench_kernel[divergence-numba-small]``) and its node id
 (``benchmarks/test_bench_kernels.py::test_bench_kernel[divergence-numba-small]``); the
 seconds are the part after the last colon.
 
@@ -47,8 +48,9 @@ def delay_for(name: str, nodeid: str, spec: str | None) -> float:
 
 
 def busy_wait(seconds: float) -> None:
-    end = time.perf_counter() + seconds
-    while time.perf_counter() < end:
+    """Burn ``seconds`` of CPU time (so both the CPU-time and the wall-time clocks see it)."""
+    end = time.process_time() + seconds
+    while time.process_time() < end:
         pass
 
 

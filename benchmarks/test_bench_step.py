@@ -24,14 +24,16 @@ the IBM box factorization, the AB2 history, the adaptive time step settling), th
 moves a little between rounds (a fraction of a cell).
 
 ``extra_info``: the grid (``nx, ny, n_cells, cells_per_diameter, gap_cells``); the time
-breakdown per step from ``sim.fluid.timings``, accumulated over the timed rounds only
-(``elliptic_s_per_step``: the three fast-diagonalization solves; ``hook_s_per_step``: the
-IBM forcing; ``advection``, ``explicit``, ``projection_other``; ``body_and_driver``: the rest
-of the step, body, contact, time-step choice and checks), ``elliptic_share`` of the mean
-step time; and the error the step reaches: ``div_max`` (largest discrete divergence after
-the last step, 1/s), ``div_dt`` (the same times dt: the volume fraction of a cell created
-per step, round-off level for an exact projection) and ``ibm_slip`` (|mean v over the
-body's solid fractions - V_body| / |V_body|, the IBM's velocity error inside the body).
+breakdown per step from ``sim.fluid.timings`` (wall clock), accumulated over the timed
+rounds only (``elliptic_s_per_step``: the three fast-diagonalization solves;
+``hook_s_per_step``: the IBM forcing; ``advection``, ``explicit``, ``projection_other``;
+``body_and_driver``: the rest of the step, body, contact, time-step choice and checks),
+``elliptic_share`` and ``ibm_share`` of the mean wall time of a step (``step_mean_s``;
+``step_mean_cpu_s`` is its CPU time); and the error the step reaches: ``div_max``
+(largest discrete divergence after the last step, 1/s), ``div_dt`` (the same times dt:
+the volume fraction of a cell created per step, round-off level for an exact projection)
+and ``ibm_slip`` (|mean v over the body's solid fractions - V_body| / |V_body|, the IBM's
+velocity error inside the body).
 """
 
 from __future__ import annotations
@@ -88,12 +90,13 @@ def error_proxies(sim: Simulation, dt: float) -> dict:
 def run(benchmark, sim: Simulation, rounds: int, family: str, cpd: int, **extra):
     """Time ``rounds`` steps of ``sim`` (already warmed up); fill ``extra_info``."""
     t_before = sim.fluid.timings.as_dict()
-    wall = []
+    wall, cpu = [], []
 
     def step():
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         dt = sim.step()
         wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         return dt
 
     contact0 = sim.body_state.in_contact
@@ -107,7 +110,7 @@ def run(benchmark, sim: Simulation, rounds: int, family: str, cpd: int, **extra)
     info = {
         "growth_family": family, "cells_per_diameter": cpd, "gap_cells": SIZES[cpd],
         "nx": g.x.n, "ny": g.y.n, "n_cells": g.n_cells, "timed_steps": n,
-        "step_mean_s": mean_step,
+        "step_mean_s": mean_step, "step_mean_cpu_s": float(np.mean(cpu)),
         "elliptic_s_per_step": per["elliptic"], "hook_s_per_step": per["hook"],
         "advection_s_per_step": per["advection"], "explicit_s_per_step": per["explicit"],
         "projection_other_s_per_step": per["projection_other"],

@@ -77,12 +77,19 @@ def load_results(source: str | Path | dict) -> dict[str, BenchResult]:
     return out
 
 
-def normalize(results: dict[str, BenchResult], calibration_s: float,
+def normalize(results: dict[str, BenchResult], calibration_s: float | dict[str, float],
               stat: str = DEFAULT_STAT) -> dict[str, float]:
-    """``stat`` of each benchmark divided by the calibration time (dimensionless)."""
-    if not (calibration_s > 0 and math.isfinite(calibration_s)):
-        raise ValueError(f"calibration time must be finite and > 0 (got {calibration_s})")
-    return {k: r.stat(stat) / calibration_s for k, r in results.items()}
+    """``stat`` of each benchmark divided by the calibration time (dimensionless).
+
+    ``calibration_s`` is one time for all, or a time per benchmark name (the calibration
+    measured around the suite that ran it)."""
+    out = {}
+    for k, r in results.items():
+        c = calibration_s[k] if isinstance(calibration_s, dict) else calibration_s
+        if not (c > 0 and math.isfinite(c)):
+            raise ValueError(f"calibration time must be finite and > 0 (got {c} for {k})")
+        out[k] = r.stat(stat) / c
+    return out
 
 
 def short_name(name: str) -> str:
@@ -282,13 +289,17 @@ def now() -> str:
 # --------------------------------------------------------------------------- baseline
 
 def make_baseline(results: dict[str, BenchResult], calibration: dict, env: dict | None = None,
-                  commit: dict | None = None, stat: str = DEFAULT_STAT) -> dict[str, Any]:
-    """A baseline document from one run: normalized median, min and mean per benchmark."""
-    cal = calibration["seconds"]
+                  commit: dict | None = None, stat: str = DEFAULT_STAT,
+                  calibration_of: dict[str, float] | None = None) -> dict[str, Any]:
+    """A baseline document from one run: normalized median, min and mean per benchmark.
+
+    Each benchmark is normalized by ``calibration_of[name]`` if given (the calibration
+    around its suite), else by ``calibration["seconds"]``."""
     benches = {}
     for k, r in sorted(results.items()):
+        cal = calibration_of[k] if calibration_of else calibration["seconds"]
         e = {f"normalized_{s}": r.stat(s) / cal for s in STATS}
-        e.update(median_s=r.median, min_s=r.min, rounds=r.rounds)
+        e.update(median_s=r.median, min_s=r.min, rounds=r.rounds, calibration_s=cal)
         for key in ("n_cells", "nx", "ny"):
             if key in r.extra_info:
                 e[key] = r.extra_info[key]
@@ -336,9 +347,11 @@ def history_record(normalized: dict[str, float], results: dict[str, BenchResult]
         "date": now(), **(commit or {}), "machine": machine_id(env),
         "load_average": env.get("load_average"),
         "calibration_s": calibration["seconds"], "calibration_drift": calibration["drift"],
+        "calibration_blocks_s": calibration.get("blocks"),
         "stat": cmp.stat if cmp else DEFAULT_STAT,
         "normalized": {k: normalized[k] for k in sorted(normalized)},
         "median_s": {k: results[k].median for k in sorted(results)},
+        "min_s": {k: results[k].min for k in sorted(results)},
     }
     if cmp is not None:
         rec["threshold"] = cmp.threshold

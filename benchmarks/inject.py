@@ -4,10 +4,12 @@
 the function timed by the ``benchmark`` fixture of the matching tests take ``seconds``
 longer: a busy wait of that much CPU time inside the timed region, so that the CPU-time
 and the wall-time clocks both see the slowdown exactly as they would see a slower
-implementation. ``<pattern>`` is an ``fnmatch`` pattern matched against the test's name
-(``test_bench_kernel[divergence-numba-small]``) and its node id
-(``benchmarks/test_bench_kernels.py::test_bench_kernel[divergence-numba-small]``); the
-seconds are the part after the last colon.
+implementation. ``<pattern>`` is the test's exact name
+(``test_bench_kernel[divergence-numba-small]``) or node id
+(``benchmarks/test_bench_kernels.py::test_bench_kernel[divergence-numba-small]``), or an
+``fnmatch`` pattern matched against either (there ``[...]`` is a character class:
+``*divergence-numba-small*`` selects that one test); the seconds are the part after the
+last colon.
 
 It exists to test the regression check end to end (``tests/test_bench_tracking.py``); without
 the variable the plugin does nothing. ``python -m benchmarks`` always loads it and sets the
@@ -44,7 +46,8 @@ def parse(spec: str | None) -> list[tuple[str, float]]:
 
 def delay_for(name: str, nodeid: str, spec: str | None) -> float:
     return sum(s for pat, s in parse(spec)
-               if fnmatch.fnmatchcase(name, pat) or fnmatch.fnmatchcase(nodeid, pat))
+               if pat in (name, nodeid) or fnmatch.fnmatchcase(name, pat)
+               or fnmatch.fnmatchcase(nodeid, pat))
 
 
 def busy_wait(seconds: float) -> None:

@@ -16,6 +16,7 @@ DIR/sweep.json and DIR/sweep.csv; it exits 1 if a run raised, 2 for an invalid s
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -104,6 +105,11 @@ def _sweep(args: argparse.Namespace) -> int:
         print(exc, file=sys.stderr)
         return 2
     cache_dir = Path(args.cache_dir) if args.cache_dir else sweep.CACHE_ROOT
+
+    def terminate(signum, frame):  # SIGTERM like Ctrl-C: the local workers are stopped too
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, terminate)
     try:
         res, folder = sweep.run_spec(spec, scheduler=args.scheduler, workers=args.workers,
                                      out_dir=args.out, cache_dir=cache_dir, fresh=args.fresh,
@@ -112,6 +118,8 @@ def _sweep(args: argparse.Namespace) -> int:
         print("interrupted: every finished run is cached; run the same command again to "
               "resume", file=sys.stderr)
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(f"sweep {spec.name}: {len(res)} points ({res.n_ran} ran, {res.n_cached} cached, "
           f"{res.n_failed} failed) in {res.wall_time_s:.1f} s -> {folder}/sweep.json, "
           f"sweep.csv")

@@ -168,8 +168,9 @@ def read_cached(path: Path, key: str, version: str) -> dict[str, Any] | None:
 def _execute(runner: Callable, task: Any) -> dict[str, Any]:
     """Run one task in a worker. Exceptions become a record (with the worker's traceback);
     the result is checked to be JSON-able here, where the traceback still means something."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"host": socket.gethostname(), "pid": os.getpid()}
+    _limit_threads()
     try:
         out["core"] = core_version()
         result = runner(task)
@@ -179,8 +180,21 @@ def _execute(runner: Callable, task: Any) -> dict[str, Any]:
     except Exception as exc:
         out.update(ok=False, error=f"{type(exc).__name__}: {exc}",
                    traceback=traceback.format_exc())
-    out["wall_time_s"] = time.perf_counter() - t0
+    # CPU time too: on a shared machine it is the cost that does not depend on the load
+    out["wall_time_s"], out["cpu_time_s"] = time.perf_counter() - t0, time.process_time() - c0
     return out
+
+
+def _limit_threads() -> None:
+    """Apply the worker's thread count (``IBM_SUITE_THREADS``, default 1) in the thread
+    that runs the task. numba's count is per thread: a dask worker runs tasks in its own
+    executor thread, where numba would otherwise use every core (measured on the 2-core
+    machine: 16-19 s of CPU instead of 2.4 s for the same DNS run)."""
+    n = int(os.environ.get("IBM_SUITE_THREADS", "1"))
+    if "core" in sys.modules:
+        sys.modules["core"].set_threads(n)  # BLAS and numba
+    elif "numba" in sys.modules:  # else core's import, in this thread, sets them
+        sys.modules["numba"].set_num_threads(min(n, sys.modules["numba"].config.NUMBA_NUM_THREADS))
 
 
 class SerialExecutor:
@@ -235,8 +249,8 @@ def _terminate_pool(pool: ProcessPoolExecutor) -> None:
 
 class SweepResult(list):
     """The results, in the order of the tasks (a list of dicts), plus per point ``keys`` and
-    ``info`` (``origin`` "cached" | "ran" | "failed", ``host``, ``pid``, ``wall_time_s`` of
-    the run), the cache ``version`` and the sweep's ``wall_time_s``."""
+    ``info`` (``origin`` "cached" | "ran" | "failed", ``host``, ``pid``, ``wall_time_s`` and
+    ``cpu_time_s`` of the run), the cache ``version`` and the sweep's ``wall_time_s``."""
 
     keys: list[str]
     info: list[dict[str, Any]]
@@ -322,9 +336,8 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
             todo.append(i)
         else:
             results[i] = entry["result"]
-            info[i] = {"origin": "cached", "host": entry.get("host"), "pid": entry.get("pid"),
-                       "wall_time_s": entry.get("wall_time_s"),
-                       "computed": entry.get("computed")}
+            info[i] = {"origin": "cached", **{k: entry.get(k) for k in (
+                "host", "pid", "wall_time_s", "cpu_time_s", "computed")}}
 
     mult = Counter(keys)  # points per key: the bar counts points, duplicates included
     n_cached = sum(mult[k] for k, i in first.items() if info[i] is not None)
@@ -337,25 +350,33 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
         _as_executor(executor)
     done: queue.SimpleQueue = queue.SimpleQueue()
     futures: dict[Any, int] = {}
+    left = len(todo)
+
+    def handle(fut: Any) -> None:  # one finished run: cache it, count it
+        nonlocal n_failed, left
+        i = futures[fut]
+        left -= 1
+        results[i], info[i] = _collect(fut, keys[i], version, expected_core, runner, tasks[i],
+                                       cache_dir, cacheable)
+        n_failed += mult[keys[i]] if info[i]["origin"] == "failed" else 0
+        bar.update(mult[keys[i]])
+        bar.set_postfix(cached=n_cached, failed=n_failed)
+
     try:
         for i in todo:
             fut = ex.submit(_execute, runner, tasks[i])
             futures[fut] = i
             fut.add_done_callback(done.put)
-        for _ in range(len(todo)):
-            while True:  # a timeout keeps Ctrl-C responsive while runs go on elsewhere
+            while True:  # collect what finished meanwhile (SerialExecutor: this one)
                 try:
-                    fut = done.get(timeout=0.5)
-                    break
+                    handle(done.get_nowait())
                 except queue.Empty:
-                    continue
-            i = futures[fut]
-            results[i], info[i] = _collect(fut, keys[i], version, expected_core, runner,
-                                           tasks[i], cache_dir, cacheable)
-            if info[i]["origin"] == "failed":
-                n_failed += mult[keys[i]]
-            bar.update(mult[keys[i]])
-            bar.set_postfix(cached=n_cached, failed=n_failed)
+                    break
+        while left:
+            try:  # a timeout keeps Ctrl-C responsive while the runs go on elsewhere
+                handle(done.get(timeout=0.5))
+            except queue.Empty:
+                continue
     except BaseException:
         for fut in futures:
             fut.cancel()
@@ -384,7 +405,7 @@ def _collect(fut: Any, key: str, version: str, expected_core: dict, runner: Call
     except BaseException as exc:  # the worker died or the future was cancelled
         tb = "".join(traceback.format_exception(exc))
         return _failure(f"{type(exc).__name__}: {exc}", tb), {"origin": "failed"}
-    where = {"host": rec.get("host"), "pid": rec.get("pid"), "wall_time_s": rec["wall_time_s"]}
+    where = {k: rec.get(k) for k in ("host", "pid", "wall_time_s", "cpu_time_s")}
     if not rec["ok"]:
         return _failure(rec["error"], rec["traceback"], **where), {"origin": "failed", **where}
     if rec["core"] != expected_core:
@@ -560,9 +581,8 @@ def parse_spec(data: Mapping[str, Any], source: str | None = None,
     base_dir = Path(base_dir)
     if not isinstance(data, Mapping):
         raise SweepSpecError([f"spec: expected a table, got {type(data).__name__}"], source)
-    for k in data:
-        if k not in SPEC_KEYS:
-            err.append(_unknown(f"{k}", str(k), SPEC_KEYS))
+    unknown = [k for k in data if k not in SPEC_KEYS]
+    err.extend(_unknown(f"{k}", str(k), SPEC_KEYS) for k in unknown)
 
     def string(name: str, default: str | None) -> str | None:
         v = data.get(name, default)
@@ -630,7 +650,7 @@ def parse_spec(data: Mapping[str, Any], source: str | None = None,
                         err.append(f"[[points]] #{j + 1}: {', '.join(clash)} also in [vary] "
                                    "(a key is either varied or set per point)")
                     points.append(flat)
-    if "vary" not in data and raw_points is None:
+    if "vary" not in data and raw_points is None and not unknown:  # not for a typo'd "vary"
         err.append("nothing to sweep: give a [vary] table and/or [[points]]")
 
     out = data.get("output", {})

@@ -38,6 +38,7 @@ import os
 import queue
 import socket
 import sys
+import threading
 import time
 import tomllib
 import traceback
@@ -186,15 +187,15 @@ def _execute(runner: Callable, task: Any) -> dict[str, Any]:
 
 
 def _limit_threads() -> None:
-    """Apply the worker's thread count (``IBM_SUITE_THREADS``, default 1) in the thread
-    that runs the task. numba's count is per thread: a dask worker runs tasks in its own
-    executor thread, where numba would otherwise use every core (measured on the 2-core
-    machine: 16-19 s of CPU instead of 2.4 s for the same DNS run)."""
-    n = int(os.environ.get("IBM_SUITE_THREADS", "1"))
-    if "core" in sys.modules:
-        sys.modules["core"].set_threads(n)  # BLAS and numba
-    elif "numba" in sys.modules:  # else core's import, in this thread, sets them
-        sys.modules["numba"].set_num_threads(min(n, sys.modules["numba"].config.NUMBA_NUM_THREADS))
+    """Apply the worker's thread count (``IBM_SUITE_THREADS``, default 1) to numba in the
+    thread that runs the task. numba's count is per thread: a dask worker runs tasks in its
+    own executor thread, where numba would otherwise use every core (measured on the 2-core
+    machine: 16-19 s of CPU instead of 2.4 s for the same DNS run). BLAS limits are
+    process-wide and set when core is imported."""
+    numba = sys.modules.get("numba")
+    if numba is not None:  # else core's import, in this thread, sets it
+        n = int(os.environ.get("IBM_SUITE_THREADS", "1"))
+        numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
 
 
 class SerialExecutor:
@@ -220,6 +221,15 @@ def _init_worker(threads: int) -> None:
         os.environ[var] = str(threads)
     if "core" in sys.modules:
         sys.modules["core"].set_threads(threads)
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
+
+
+def _exit_with_parent(ppid: int) -> None:
+    """A pool worker whose sweep was killed (SIGKILL: no cleanup ran) would wait for tasks
+    forever, or finish a long DNS nobody collects: it exits within a second instead."""
+    while os.getppid() == ppid:
+        time.sleep(1.0)
+    os._exit(1)
 
 
 def local_executor(workers: int | None = None, threads: int = 1) -> ProcessPoolExecutor:

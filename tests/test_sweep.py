@@ -159,9 +159,17 @@ def test_dns_points_bit_identical_on_pool_and_dask(base, pool, dask_client):
 
 # --- resume ----------------------------------------------------------------------------------
 
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"  # an exited, unreaped child does not count
+
+
 def test_killed_sweep_cli_resumes_and_redoes_only_what_was_missing(tmp_path, base):
-    """SIGKILL the sweep command (and its workers) after a few runs are cached; the rerun
-    calls the runner exactly for the points that had no cache entry."""
+    """SIGKILL the sweep command after a few runs are cached: its workers exit by themselves,
+    and the rerun calls the runner exactly for the points that had no cache entry."""
     calls, cache, out = tmp_path / "calls", tmp_path / "cache", tmp_path / "out"
     calls.mkdir()
     values = [12, 20, 30, 40, 60, 80]
@@ -180,10 +188,19 @@ def test_killed_sweep_cli_resumes_and_redoes_only_what_was_missing(tmp_path, bas
             assert proc.poll() is None, proc.stderr.read().decode()
             assert time.monotonic() < deadline, "no run finished within 60 s"
             time.sleep(0.02)
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)  # the command and its pool workers
+        proc.kill()  # SIGKILL: no cleanup runs in the command
         proc.wait()
-    time.sleep(0.2)
+        workers = {int(f.name.split("-")[1]) for f in calls.iterdir()}
+        assert workers and proc.pid not in workers
+        until = time.monotonic() + 10
+        while any(_alive(w) for w in workers) and time.monotonic() < until:
+            time.sleep(0.05)
+        assert not any(_alive(w) for w in workers), "workers outlived the killed sweep"
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)  # whatever is left of our process group
+        except ProcessLookupError:
+            pass
     cached = {p.stem[:16] for p in cache.glob("*/*.json")}
     before = calls_per_key(calls)
     assert 2 <= len(cached) < len(values)

@@ -522,3 +522,19 @@ def test_tasks_run_single_threaded_on_dask_worker_threads(dask_client):
     res = run_sweep([{"x": 0}], numba_threads, executor=dask_client, cache_dir=None,
                     progress=False)
     assert res[0] == {"threads": 1}
+
+
+def test_cli_on_a_dask_scheduler_matches_in_process(tmp_path, dask_client):
+    spec = tmp_path / "ode.toml"
+    spec.write_text(f'base = "{QUICK}"\nrunner = "ode"\n[vary]\n'
+                    '"fluid.target_stokes" = [25, 50]\n"contact.alpha" = [1, 7]\n')
+    address = dask_client.scheduler.address
+    assert cli(["sweep", str(spec), "--scheduler", address, "--cache-dir",
+                str(tmp_path / "c"), "--out", str(tmp_path / "o"), "--no-progress"]) == 0
+    rec = json.loads((tmp_path / "o" / "sweep.json").read_text())
+    assert rec["executor"] == address and rec["n_ran"] == 4
+    here = run_sweep(load_spec(spec).scenes, ode_runner, executor=SerialExecutor(),
+                     cache_dir=None, progress=False)
+    assert dumps(p["results"] for p in rec["points"]) == dumps(here)
+    with pytest.raises(ConnectionError, match="tcp://127.0.0.1:1"):
+        sweep.connect("tcp://127.0.0.1:1", timeout="0.5s")

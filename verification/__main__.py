@@ -118,6 +118,9 @@ def _sweep(args: argparse.Namespace) -> int:
         print("interrupted: every finished run is cached; run the same command again to "
               "resume", file=sys.stderr)
         return 130
+    except ConnectionError as exc:  # --scheduler unreachable
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     finally:
         signal.signal(signal.SIGTERM, previous)
     print(f"sweep {spec.name}: {len(res)} points ({res.n_ran} ran, {res.n_cached} cached, "

@@ -346,7 +346,7 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
             todo.append(i)
         else:
             results[i] = entry["result"]
-            info[i] = {"origin": "cached", **{k: entry.get(k) for k in (
+            info[i] = {"origin": "cached", **{f: entry.get(f) for f in (
                 "host", "pid", "wall_time_s", "cpu_time_s", "computed")}}
 
     mult = Counter(keys)  # points per key: the bar counts points, duplicates included
@@ -412,7 +412,8 @@ def _collect(fut: Any, key: str, version: str, expected_core: dict, runner: Call
     """Result and info of one finished future; caches it when it is a good result."""
     try:
         rec = fut.result()
-    except BaseException as exc:  # the worker died or the future was cancelled
+    except Exception as exc:  # the worker died or the future was cancelled (an interrupt
+        # raised in a worker is not caught: it stops the sweep like a Ctrl-C here)
         tb = "".join(traceback.format_exception(exc))
         return _failure(f"{type(exc).__name__}: {exc}", tb), {"origin": "failed"}
     where = {k: rec.get(k) for k in ("host", "pid", "wall_time_s", "cpu_time_s")}
@@ -720,6 +721,21 @@ def load_spec(path: Path | str) -> SweepSpec:
 
 # --- running a spec and writing its outputs --------------------------------------------------
 
+def connect(scheduler: str, timeout: str = "30s") -> Any:
+    """A ``dask.distributed.Client`` of the scheduler at ``scheduler``; ConnectionError
+    with the address when it cannot be reached (or distributed is not installed)."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ConnectionError("--scheduler needs dask.distributed: pip install -e '.[dist]'"
+                              ) from None
+    try:
+        return Client(scheduler, timeout=timeout)
+    except (OSError, ValueError) as exc:  # timeout, refused, malformed address
+        raise ConnectionError(f"cannot connect to the dask scheduler at {scheduler!r}: {exc}"
+                              ) from None
+
+
 def run_spec(spec: SweepSpec, *, scheduler: str | None = None, executor: Any = None,
              workers: int | None = None, out_dir: Path | str | None = None,
              cache_dir: Path | str | None = CACHE_ROOT, fresh: bool = False,
@@ -731,9 +747,7 @@ def run_spec(spec: SweepSpec, *, scheduler: str | None = None, executor: Any = N
     kw = dict(runner=runner, workers=workers, cache_dir=cache_dir, fresh=fresh,
               progress=progress, desc=spec.name)
     if scheduler is not None:
-        from distributed import Client
-
-        with Client(scheduler) as client:
+        with connect(scheduler) as client:
             res = run_sweep(spec.scenes, executor=client, **kw)
     else:
         res = run_sweep(spec.scenes, executor=executor, **kw)

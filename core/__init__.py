@@ -14,6 +14,8 @@ import os as _os
 def set_threads(n: int) -> None:
     """Use ``n`` threads for BLAS and the numba kernels."""
     import numba
+    import scipy.linalg  # noqa: F401  scipy bundles its own OpenBLAS: load it before limiting
+    import scipy.sparse.linalg  # noqa: F401
     from threadpoolctl import threadpool_limits
 
     n = max(1, int(n))

@@ -286,7 +286,7 @@ class PyamgSolver(EllipticSolver):
     name = "pyamg"
 
     def __init__(self, op_x: Operator1D, op_y: Operator1D, a: float, c: float,
-                 tol: float = 1e-10):
+                 tol: float = 1e-10, maxiter: int = 500, strength_theta: float = 0.25):
         super().__init__(op_x, op_y, a, c)
         import pyamg
 
@@ -296,15 +296,26 @@ class PyamgSolver(EllipticSolver):
         self._sign = -1.0 if self.a == 0.0 else 1.0  # Poisson: -Omega L is SPD
         self._A = (self._sign * A).tocsr()
         self._A = 0.5 * (self._A + self._A.T)
-        self._ml = pyamg.smoothed_aggregation_solver(self._A, symmetry="symmetric")
-        self.tol = tol
+        # the default strength threshold (0) stagnates or breaks CG on the seed grid, whose
+        # couplings span ten decades; 0.25 converges (measured)
+        self._ml = pyamg.smoothed_aggregation_solver(
+            self._A, symmetry="symmetric", strength=("symmetric", {"theta": strength_theta}))
+        self.tol, self.maxiter = tol, maxiter
         self.last_iterations = 0
+        self.converged = True
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         rhs = self._sign * self._area * self.project(b).ravel()
         res: list[float] = []
-        x = self._ml.solve(rhs, tol=self.tol, accel="cg", maxiter=500, residuals=res)
+        x = self._ml.solve(rhs, tol=self.tol, accel="cg", maxiter=self.maxiter, residuals=res)
         self.last_iterations = len(res)
+        self.converged = bool(res) and res[-1] <= self.tol * max(res[0], 1e-300)
+        if not self.converged:
+            import warnings
+
+            warnings.warn(f"pyamg did not reach tol={self.tol:g} in {self.maxiter} iterations "
+                          f"(relative residual {res[-1] / max(res[0], 1e-300):.2e})",
+                          RuntimeWarning, stacklevel=2)
         return self.gauge(x.reshape(b.shape))
 
 

@@ -18,6 +18,7 @@ ghost-cell stencils reproduce the boundary conditions exactly (see ``boundaries.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -193,13 +194,19 @@ def _geometric_widths(h0: float, h1: float, ratio: float) -> np.ndarray:
     return h0 * q ** np.arange(1, steps)
 
 
-def _geometric_tail(h: float, length: float, ratio: float) -> np.ndarray:
-    """Fewest widths ``h q, h q^2, ...`` (q <= ratio) that sum exactly to ``length``."""
-    m = 1
-    while h * sum(ratio**k for k in range(1, m + 1)) < length:
-        m += 1
+def _fit_tail(h: float, length: float, ratio: float) -> np.ndarray | None:
+    """Fewest widths ``h q, h q^2, ...`` summing to ``length``: growing (``1 <= q <= ratio``)
+    if possible, else gently shrinking (``1/ratio <= q < 1``); None if neither fits."""
+    # smallest m with h (r + ... + r^m) = h r (r^m - 1)/(r - 1) >= length
+    m = max(1, math.ceil(math.log1p(length * (ratio - 1.0) / (h * ratio)) / math.log(ratio)
+                         - 1e-9))
+    lo_q, hi_q = 1.0, ratio
+    if m * h > length * (1 + 1e-12):  # even q = 1 overshoots: try a shrinking tail
+        m = max(1, math.ceil(length / h - 1e-12))
+        lo_q, hi_q = 1.0 / ratio, 1.0
+        if h * np.sum((1.0 / ratio) ** np.arange(1, m + 1)) > length * (1 + 1e-12):
+            return None
     k = np.arange(1, m + 1)
-    lo_q, hi_q = 0.5, ratio
     for _ in range(200):  # bisection: the sum is increasing in q
         q = 0.5 * (lo_q + hi_q)
         if h * np.sum(q**k) < length:
@@ -208,6 +215,35 @@ def _geometric_tail(h: float, length: float, ratio: float) -> np.ndarray:
             hi_q = q
     w = h * q**k
     return w * (length / w.sum())
+
+
+def _close_axis(widths: list[float], length: float, ratio: float) -> list[float]:
+    """Widths after the bands that end exactly ``length`` further, at ratio <= ``ratio``.
+
+    Some lengths cannot be filled by a growing tail (between ``h ratio`` and ``2 h``, say);
+    then the last uniform cells are handed to the tail until it fits, so the stretching
+    ratio is never exceeded.
+    """
+    h = widths[-1]
+    n_last = 1  # trailing cells of the last band's width
+    while n_last < len(widths) and np.isclose(widths[-n_last - 1], h, rtol=1e-9, atol=0.0):
+        n_last += 1
+    for k in range(n_last + 1):
+        tail = _fit_tail(h, length + k * h, ratio)
+        if tail is not None:
+            return widths[:len(widths) - k] + list(tail)
+    raise ValueError(f"cannot close the axis: {length:.6g} left after the bands is not "
+                     f"reachable from cells of {h:.6g} at a stretching ratio <= {ratio}; "
+                     "lengthen or shorten the last band")
+
+
+def _geometric_tail(h: float, length: float, ratio: float) -> np.ndarray:
+    """Widths growing from ``h`` (ratio in [1, ``ratio``]) that sum to ``length``."""
+    tail = _fit_tail(h, length, ratio)
+    if tail is None:
+        raise ValueError(f"a stretched tail from {h:.6g} cannot fill {length:.6g} at a "
+                         f"ratio <= {ratio}")
+    return tail
 
 
 def band_widths(lo: float, bands: list[tuple[float, float, float]], ratio: float
@@ -250,7 +286,7 @@ def banded_axis(
     """
     widths, pos = band_widths(lo, bands, ratio)
     if pos < hi:
-        widths.extend(_geometric_tail(widths[-1], hi - pos, ratio))
+        widths = _close_axis(widths, hi - pos, ratio)
     faces = lo + np.concatenate([[0.0], np.cumsum(widths)])
     faces[-1] = hi
     if faces[-2] >= hi:

@@ -202,6 +202,17 @@ class DiscIBM:
         self.last_box_size += qb.size
         return dtf, X, Y, bs.dV
 
+    def restore_boxes(self, boxes: dict[str, tuple[int, int, int, int]]) -> None:
+        """Recreate the persistent boxes (index ranges) saved in a checkpoint, so that a
+        restarted run continues bit for bit."""
+        self._box_solvers.clear()
+        for comp, (i0, i1, j0, j1) in boxes.items():
+            (x0, x1), (y0, y1) = (self._u_x, self._u_y) if comp == "u" else (self._v_x,
+                                                                               self._v_y)
+            tx, ty = self._operators()[comp]
+            self._box_solvers[comp] = _BoxSolver(slice(i0, i1), slice(j0, j1), tx, ty,
+                                                 (x0, x1, y0, y1))
+
     def _cell_near(self, xc: float, yc: float) -> float:
         gx, gy = self.grid.x, self.grid.y
         i = int(np.clip(np.searchsorted(gx.faces, xc) - 1, 0, gx.n - 1))

@@ -752,7 +752,7 @@ def _banded_count(lo: float, hi: float, bands, ratio: float) -> tuple[int, float
     A rough count (band lengths over their spacing) guards against absurd requests; below
     that the 1D widths themselves are built (a few thousand numbers), so the count is exact.
     """
-    from core.grid import _geometric_tail, band_widths
+    from core.grid import _close_axis, band_widths
 
     rough = sum((end - start) / h for start, end, h in bands)
     if rough > 1e8:
@@ -761,8 +761,9 @@ def _banded_count(lo: float, hi: float, bands, ratio: float) -> tuple[int, float
         widths, pos = band_widths(lo, [tuple(b) for b in bands], ratio)
     except ValueError:  # malformed bands: reported by the band checks, count roughly
         return int(rough) + 1, bands[-1][1]
-    tail = _geometric_tail(widths[-1], hi - pos, ratio).size if pos < hi else 0
-    return len(widths) + tail, pos
+    if pos < hi:
+        widths = _close_axis(widths, hi - pos, ratio)  # ValueError: reported by the caller
+    return len(widths), pos
 
 
 def _rebound_bands(grid: GridSpec, dom: Domain, body: Body, contact: Contact):
@@ -935,7 +936,11 @@ def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact
             return
     if grid.kind == "rebound" and (body is None or contact is None):
         return
-    (nx, px), (ny, py) = _axis_counts(grid, dom, body, contact)
+    try:
+        (nx, px), (ny, py) = _axis_counts(grid, dom, body, contact)
+    except ValueError as exc:
+        err.append(f"[grid] {'x_bands / y_bands' if grid.kind == 'banded' else 'kind'}: {exc}")
+        return
     if grid.kind == "banded":
         h_last = {"x": grid.x_bands[-1][2], "y": grid.y_bands[-1][2]}
     elif grid.kind == "rebound":  # both axes end with the body band's cells
@@ -950,6 +955,11 @@ def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact
                        f"(ratio {grid.ratio!r}), end at {ax} = {pos:.6g}, beyond {ax}_max = "
                        f"{hi!r} by more than half a cell; shorten a band or leave more room "
                        "for the stretching")
+    for ax, count in (("x", nx), ("y", ny)):
+        if count < 2:
+            keys = f"{ax}_bands" if grid.kind == "banded" else "kind"
+            err.append(f"[grid] {keys}: the {ax} axis would have {count} cell; at least 2 are "
+                       "needed (use finer bands)")
     n = nx * ny
     if n > grid.max_cells:
         err.append(f"[grid] max_cells = {grid.max_cells:_}: the grid has {nx:_} x {ny:_} = "

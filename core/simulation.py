@@ -360,6 +360,8 @@ class Simulation:
         """Run to the stop condition; write ``results.json`` and ``series.csv`` if asked."""
         from tqdm import tqdm
 
+        from core.io import field_writer
+
         out = Path(out_dir) if out_dir is not None else None
         st = self.settings
         if self.settings.stop == "steady" and not self.fluid.advection and (
@@ -371,9 +373,14 @@ class Simulation:
                               "{postfix}")
         bar.update(self.state.t)
         last_F = None
+        fw = field_writer(self, out)  # None unless [output] fields_every / snapshot_times
+        if fw is not None:
+            fw.start(self)
         try:
             while True:
                 dt = self.step()
+                if fw is not None:
+                    fw.after_step(self)
                 self.wall_time = time.perf_counter() - t_start
                 if self.state.step % st.series_every == 0:
                     self.record(dt)
@@ -469,6 +476,10 @@ class Simulation:
         if self.body_state is not None:
             d["body_state"] = np.array(json.dumps(_plain(asdict(self.body_state))))
             d["events"] = np.array(json.dumps(_plain([asdict(e) for e in self.body.events])))
+        if self.ibm is not None:  # the implicit forcing's persistent boxes: restart bitwise
+            for comp, bs in self.ibm._box_solvers.items():
+                d[f"ibm_box_{comp}"] = np.array([bs.ib.start, bs.ib.stop, bs.jb.start,
+                                                 bs.jb.stop])
         tmp = path.with_name(path.name + ".tmp.npz")
         np.savez(tmp, **d)
         os.replace(tmp, path)
@@ -485,6 +496,9 @@ class Simulation:
             if "body_state" in z.files:
                 self.body_state = BodyState(**json.loads(str(z["body_state"])))
                 self.body.events[:] = [ContactEvent(**e) for e in json.loads(str(z["events"]))]
+            if self.ibm is not None:
+                self.ibm.restore_boxes({c: tuple(int(q) for q in z[f"ibm_box_{c}"])
+                                        for c in ("u", "v") if f"ibm_box_{c}" in z.files})
 
 
 def _plain(x: Any) -> Any:

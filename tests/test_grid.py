@@ -109,9 +109,7 @@ def test_banded_lands_on_both_ends_with_bounded_ratio(spec):
     np.testing.assert_allclose(ax.widths[:m], h0, rtol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="core bug: banded_axis leaves a short or shrinking "
-                   "last cell when the room after the last band is short (no error raised; "
-                   "stretching ratio 3.3 and 1.51 for ratio 1.1 and 1.02)")
+# formerly a strict xfail (ratios 3.3 and 1.51): the tail now takes over band cells
 @pytest.mark.parametrize("hi,ratio", [(1.03, 1.1), (1.11, 1.02)])
 def test_banded_short_tail_keeps_ratio_or_raises(hi, ratio):
     try:

@@ -75,7 +75,7 @@ class FluidState:
 
 @dataclass
 class StepTimings:
-    """Wall time spent per part of the step (seconds, accumulated)."""
+    """CPU time spent per part of the step (seconds, accumulated)."""
 
     elliptic: float = 0.0
     advection: float = 0.0
@@ -140,18 +140,15 @@ class FluidSolver:
 
     def max_cfl(self, s: FluidState, dt: float) -> float:
         """Advective Courant number ``max(|u| dt/dx + |v| dt/dy)`` over cells."""
-        nx, ny = self.grid.shape
-        uc = 0.5 * np.abs(s.u[1:nx + 1, 1:ny + 1] + s.u[2:nx + 2, 1:ny + 1])
-        vc = 0.5 * np.abs(s.v[1:nx + 1, 1:ny + 1] + s.v[1:nx + 1, 2:ny + 2])
-        return float(np.max(uc * dt / self.grid.x.widths[:, None]
-                            + vc * dt / self.grid.y.widths[None, :]))
+        return dt * ops.max_cfl_rate(s.u, s.v, self.geom["dxc"], self.geom["dyc"])
 
     # --- one step --------------------------------------------------------------------------
     def step(self, s: FluidState, dt: float, hook: Hook | None = None) -> FluidState:
         """Advance ``s`` in place by ``dt``; ``hook(u*, v*, t_new, dt)`` may force u*."""
         import time
 
-        clock = time.perf_counter
+        # CPU time: on a shared machine wall time mostly measures the other jobs
+        clock = time.process_time
         T = self.timings
         g = self.geom
         a = (g["dxc"], g["dxf"], g["dyc"], g["dyf"])

@@ -135,25 +135,38 @@ def _gradient_y(p, dyf, out):
 
 
 @njit(cache=True, parallel=True)
-def _laplacian_u(u, dxc, dxf, dyc, dyf, out):
+def _laplacian_u(u, rdxc, rdxf, rdyc, rdyf, out):
+    # reciprocal spacings: a division costs several multiplications
     nx, ny = u.shape[0] - 3, u.shape[1] - 2
     for i in prange(1, nx + 2):
         for j in range(1, ny + 1):
             c = u[i, j]
-            fx = (u[i + 1, j] - c) / dxc[i] - (c - u[i - 1, j]) / dxc[i - 1]
-            fy = (u[i, j + 1] - c) / dyf[j + 1] - (c - u[i, j - 1]) / dyf[j]
-            out[i, j] = fx / dxf[i] + fy / dyc[j]
+            fx = (u[i + 1, j] - c) * rdxc[i] - (c - u[i - 1, j]) * rdxc[i - 1]
+            fy = (u[i, j + 1] - c) * rdyf[j + 1] - (c - u[i, j - 1]) * rdyf[j]
+            out[i, j] = fx * rdxf[i] + fy * rdyc[j]
 
 
 @njit(cache=True, parallel=True)
-def _laplacian_v(v, dxc, dxf, dyc, dyf, out):
+def _laplacian_v(v, rdxc, rdxf, rdyc, rdyf, out):
     nx, ny = v.shape[0] - 2, v.shape[1] - 3
     for i in prange(1, nx + 1):
         for j in range(1, ny + 2):
             c = v[i, j]
-            fx = (v[i + 1, j] - c) / dxf[i + 1] - (c - v[i - 1, j]) / dxf[i]
-            fy = (v[i, j + 1] - c) / dyc[j] - (c - v[i, j - 1]) / dyc[j - 1]
-            out[i, j] = fx / dxc[i] + fy / dyf[j]
+            fx = (v[i + 1, j] - c) * rdxf[i + 1] - (c - v[i - 1, j]) * rdxf[i]
+            fy = (v[i, j + 1] - c) * rdyc[j] - (c - v[i, j - 1]) * rdyc[j - 1]
+            out[i, j] = fx * rdxc[i] + fy * rdyf[j]
+
+
+@njit(cache=True)
+def _max_cfl_rate(u, v, rdxc, rdyc):
+    nx, ny = u.shape[0] - 3, u.shape[1] - 2
+    m = 0.0
+    for i in range(1, nx + 1):
+        for j in range(1, ny + 1):
+            r = 0.5 * (abs(u[i, j] + u[i + 1, j]) * rdxc[i] + abs(v[i, j] + v[i, j + 1]) * rdyc[j])
+            if r > m:
+                m = r
+    return m
 
 
 @njit(cache=True, parallel=True)
@@ -216,15 +229,27 @@ def gradient_y(p, dyf, out=None):
 def laplacian_u(u, dxc, dxf, dyc, dyf, out=None):
     if out is None:
         out = np.zeros_like(u)
-    _laplacian_u(u, dxc, dxf, dyc, dyf, out)
+    _laplacian_u(u, 1.0 / dxc, 1.0 / dxf, 1.0 / dyc, 1.0 / dyf, out)
     return out
 
 
 def laplacian_v(v, dxc, dxf, dyc, dyf, out=None):
     if out is None:
         out = np.zeros_like(v)
-    _laplacian_v(v, dxc, dxf, dyc, dyf, out)
+    _laplacian_v(v, 1.0 / dxc, 1.0 / dxf, 1.0 / dyc, 1.0 / dyf, out)
     return out
+
+
+def max_cfl_rate_numpy(u, v, dxc, dyc):
+    """``max over cells of |u_c|/dx + |v_c|/dy`` (cell-centred speeds); times dt: the CFL."""
+    nx, ny = u.shape[0] - 3, u.shape[1] - 2
+    uc = 0.5 * np.abs(u[1:nx + 1, 1:ny + 1] + u[2:nx + 2, 1:ny + 1])
+    vc = 0.5 * np.abs(v[1:nx + 1, 1:ny + 1] + v[1:nx + 1, 2:ny + 2])
+    return float(np.max(uc / dxc[1:-1, None] + vc / dyc[None, 1:-1]))
+
+
+def max_cfl_rate(u, v, dxc, dyc) -> float:
+    return float(_max_cfl_rate(u, v, 1.0 / dxc, 1.0 / dyc))
 
 
 def advection_u(u, v, dxc, dxf, dyc, dyf, out=None):

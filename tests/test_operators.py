@@ -260,3 +260,16 @@ def test_wall_velocity_on_a_non_wall_side_is_rejected():
     with pytest.raises(ValueError):
         Boundaries(grid, wall_velocity={"middle": 1.0})
     Boundaries(grid, wall_velocity={"left": 0.0, "top": 1.0})  # zero on symmetry is fine
+
+
+def test_max_cfl_rate_matches_numpy_reference():
+    from core.grid import Axis, Grid
+
+    rng = np.random.default_rng(3)
+    g = Grid(Axis(np.cumsum(np.r_[0, rng.uniform(0.5, 2, 17)]), "symmetry", "wall"),
+             Axis(np.cumsum(np.r_[0, rng.uniform(0.5, 2, 23)])))
+    G = g.geometry()
+    u, v = rng.standard_normal(g.shape_u), rng.standard_normal(g.shape_v)
+    ref = ops.max_cfl_rate_numpy(u, v, G["dxc"], G["dyc"])
+    assert ref > 0
+    assert abs(ops.max_cfl_rate(u, v, G["dxc"], G["dyc"]) - ref) <= 1e-14 * ref

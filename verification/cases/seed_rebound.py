@@ -103,8 +103,8 @@ def run(ctx):
     step_ms = 1e3 * wall / max(res["steps"], 1)
     ctx.metric("time_per_step_ms", step_ms)
     fd = T["elliptic"]
-    ctx.metric("share_fd_solves", fd / wall)
-    ctx.metric("share_ibm", T["hook"] / wall)
+    ctx.metric("share_fd_solves", fd / cpu)
+    ctx.metric("share_ibm", T["hook"] / cpu)
 
     ctx.check_true("rebounds", bool(res["rebounded"]) and 0.0 < res["e"] < 1.0,
                    f"the disc rebounds with 0 < e < 1 (e = {res['e']:.4f})")
@@ -125,18 +125,18 @@ def run(ctx):
                ["min gap / R", res["min_gap_over_R"], f"cut-off eta = {eta}"],
                ["steps", res["steps"], ""],
                ["wall time (s)", wall, f"CPU {cpu:.1f} s"]])
-    other = wall - fd - T["hook"] - T["advection"]
-    ctx.table("T-SEED-2", "Where a step's time goes (wall time, whole run)",
+    other = cpu - fd - T["hook"] - T["advection"]
+    ctx.table("T-SEED-2", "Where a step's time goes (CPU time of the process, whole run)",
               ["part", "seconds", "per step (ms)", "share"],
-              [[name, sec, 1e3 * sec / res["steps"], sec / wall] for name, sec in
+              [[name, sec, 1e3 * sec / res["steps"], sec / cpu] for name, sec in
                (("global elliptic solves (fast diagonalization, 3 per step)", fd),
                 ("immersed boundary (local implicit solve, force)", T["hook"]),
                 ("advection", T["advection"]),
                 ("everything else", other))])
     ctx.note(f"The immersed boundary's local implicit solve is itself an elliptic solve (a "
              f"penalized Helmholtz problem in a box around the disc): counted with the global "
-             f"solves, elliptic work is {100 * (fd + T['hook']) / wall:.0f} % of the step; "
-             f"the global solves alone {100 * fd / wall:.0f} %.")
+             f"solves, elliptic work is {100 * (fd + T['hook']) / cpu:.0f} % of the step's CPU "
+             f"time; the global solves alone {100 * fd / cpu:.0f} %.")
 
     ser = sim.series_arrays()
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.6))

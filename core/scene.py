@@ -749,13 +749,14 @@ def _viscosity_from_stokes(fluid: Fluid, body: Body, dom: Domain) -> float:
 def _banded_count(lo: float, hi: float, bands, ratio: float) -> tuple[int, float]:
     """Cells of ``core.grid.banded_axis(lo, hi, bands, ratio)`` and where its bands end.
 
-    A rough count (band lengths over their spacing) guards against absurd requests; below
-    that the 1D widths themselves are built (a few thousand numbers), so the count is exact.
+    A rough count (band lengths over their spacing) answers absurd requests (over a million
+    cells along one axis); below that the 1D widths themselves are built (a few thousand
+    numbers), so the count is exact.
     """
     from core.grid import _close_axis, band_widths
 
     rough = sum((end - start) / h for start, end, h in bands)
-    if rough > 1e8:
+    if rough > 1e6:  # far beyond any grid this solver can hold: no need to be exact
         return int(rough), bands[-1][1]
     try:
         widths, pos = band_widths(lo, [tuple(b) for b in bands], ratio)

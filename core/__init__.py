@@ -9,6 +9,7 @@ jobs, 6.8 ms with one of each), and sweeps already run one process per core. Set
 """
 
 import os as _os
+from contextlib import contextmanager as _contextmanager
 
 
 def set_threads(n: int) -> None:
@@ -21,6 +22,24 @@ def set_threads(n: int) -> None:
     n = max(1, int(n))
     threadpool_limits(n)
     numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+
+
+@_contextmanager
+def numba_threads(n: int | None):
+    """Run numba's parallel kernels on ``n`` threads (None: leave as is), restored after.
+
+    Results are bitwise identical for any ``n`` (the kernels parallelize over independent
+    rows); only speed changes.
+    """
+    import numba
+
+    old = numba.get_num_threads()
+    if n is not None:
+        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
 
 
 set_threads(int(_os.environ.get("IBM_SUITE_THREADS", "1")))

@@ -45,11 +45,11 @@ Tables: T-MMS-1 (errors and rates per level), T-MMS-2 (GCI). Figure ``mms_walls`
 from __future__ import annotations
 
 import time
-from contextlib import contextmanager
 
 import numpy as np
 import sympy as sp
 
+from core import numba_threads
 from core.boundaries import Boundaries
 from core.fluid import FluidSolver, FluidState
 from core.grid import Axis, Grid
@@ -183,25 +183,6 @@ def run_level(ms: ManufacturedSolution, n: int, P: dict) -> dict:
     }
 
 
-@contextmanager
-def numba_threads(n: int | None):
-    """Run numba's parallel kernels on ``n`` threads (None: leave as is), restored after.
-
-    The cases measure accuracy, not speed. On the shared 2-core machine the parallel
-    kernels' OpenMP threads compete with OpenBLAS's and with other processes: a 32^2 step
-    took 10-77 ms on 2 threads against 0.14 ms on one, with bitwise identical results (the
-    kernels parallelize over independent rows). The core now defaults to one thread
-    (``core/__init__.py``); this keeps the cases serial whatever ``IBM_SUITE_THREADS`` says.
-    """
-    import numba
-
-    old = numba.get_num_threads()
-    if n is not None:
-        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
-    try:
-        yield
-    finally:
-        numba.set_num_threads(old)
 
 
 @register(

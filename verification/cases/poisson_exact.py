@@ -63,11 +63,11 @@ and the a-posteriori bound.
 from __future__ import annotations
 
 import time
-from contextlib import contextmanager
 
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from core import numba_threads
 from core import operators as ops
 from core.boundaries import Boundaries
 from core.elliptic import FastDiagonalization, SpluSolver, backward_error
@@ -305,25 +305,6 @@ def divergence_study(grid: Grid) -> list[dict]:
 # --- the case ---------------------------------------------------------------------------
 
 
-@contextmanager
-def numba_threads(n: int | None):
-    """Run numba's parallel kernels on ``n`` threads (None: leave as is), restored after.
-
-    The cases measure accuracy, not speed. On the shared 2-core machine the parallel
-    kernels' OpenMP threads compete with OpenBLAS's and with other processes: a 32^2 step
-    took 10-77 ms on 2 threads against 0.14 ms on one, with bitwise identical results (the
-    kernels parallelize over independent rows). The core now defaults to one thread
-    (``core/__init__.py``); this keeps the cases serial whatever ``IBM_SUITE_THREADS`` says.
-    """
-    import numba
-
-    old = numba.get_num_threads()
-    if n is not None:
-        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
-    try:
-        yield
-    finally:
-        numba.set_num_threads(old)
 
 
 @register(

@@ -33,10 +33,10 @@ exact). Figure ``taylor_green_time``.
 from __future__ import annotations
 
 import time
-from contextlib import contextmanager
 
 import numpy as np
 
+from core import numba_threads
 from verification.case import register
 from verification.convergence import convergence_figure, fitted_order, pairwise_orders
 from verification.taylor_green import TaylorGreen, periodic_box, run, symmetry_box, velocity_error
@@ -77,25 +77,6 @@ def study(tg, grid, dts, t_end, ref_factor, init):
     return out
 
 
-@contextmanager
-def numba_threads(n: int | None):
-    """Run numba's parallel kernels on ``n`` threads (None: leave as is), restored after.
-
-    The cases measure accuracy, not speed. On the shared 2-core machine the parallel
-    kernels' OpenMP threads compete with OpenBLAS's and with other processes: a 32^2 step
-    took 10-77 ms on 2 threads against 0.14 ms on one, with bitwise identical results (the
-    kernels parallelize over independent rows). The core now defaults to one thread
-    (``core/__init__.py``); this keeps the cases serial whatever ``IBM_SUITE_THREADS`` says.
-    """
-    import numba
-
-    old = numba.get_num_threads()
-    if n is not None:
-        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
-    try:
-        yield
-    finally:
-        numba.set_num_threads(old)
 
 
 @register(

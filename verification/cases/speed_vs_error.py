@@ -1,0 +1,636 @@
+"""Case ``speed-vs-error``: what accuracy costs. Work-precision tables and figures (error
+against wall time, log-log, one curve per method or fidelity) for three studies.
+
+1. Taylor-Green (T-SVE-1, figure ``speed_vs_error_tgv``). The decaying vortex of
+   ``taylor-green-space`` (``k = 1``, ``nu = 0.1``, Navier-Stokes, ``T = 0.2``, periodic box,
+   uniform ``n x n`` grids, initial state from the stream function). Error: max norm of the
+   velocity against the exact solution at ``T`` (``verification/taylor_green.py``). Two
+   time-step choices: a fixed ``dt`` (the spatial study's: 0.005 quick, 0.002 full) and a
+   CFL-tied ``dt = T / ceil(T / (C h / |u|max))``, ``C = 0.5``, ``|u|max = 1``. Cost: the
+   whole answer (solver set-up and all steps), median of repetitions.
+   Expected slopes: cost grows as ``n^2`` per step (FFT/tridiagonal solver, nearly linear in
+   the cells) times the number of steps (fixed: constant; CFL: ``~n``), the error as
+   ``n^-2`` while the spatial error dominates, so ``error ~ time^-1`` with a fixed ``dt`` and
+   ``time^(-2/3)`` with the CFL ``dt``; the CFL step is nevertheless cheaper at every grid,
+   because the temporal error of the fixed small ``dt`` buys nothing (it is far below the
+   spatial error).
+
+2. Stokes cylinder-wall force (T-SVE-2, figure ``speed_vs_error_jo``). The steady Stokes
+   problem of ``stokes-cylinder-wall`` (half domain ``[0, L/2] x [0, L]``, ``L = 40 R``,
+   disc at height ``d`` moving toward the wall at ``V = -1``, frozen geometry, GMRES on the
+   step map; ``verification/ibm_setups.steady_wall_force``) on a ladder of grids refined
+   together by about ``sqrt 2``: (cells per diameter, cells across the gap) = (10, 5),
+   (14, 7), (20, 10), (28, 14), (40, 20). Error: ``|F/(mu V) - F_JO| / F_JO`` with the exact
+   ``F_JO = 4 pi / (alpha - tanh alpha)``, ``cosh alpha = d/R`` (Jeffrey & Onishi, Q. J.
+   Mech. Appl. Math. 34, 1981). Two gaps, ``d/R = 1.5`` (the criterion's curve) and
+   ``d/R = 1.1``. Cost: the whole call (grid, IBM set-up, steady solve), the median of up
+   to three runs within a small budget (single runs for the costlier grids).
+
+3. Restitution coefficient across fidelities (T-SVE-3, figure ``speed_vs_error_e``). One
+   rebound: the seed's scene with ``eta = 0.01``, ``alpha = 1``, target ``St = 40``. The
+   viscosity is computed once from the tier's preset and the target St
+   (``core/drag.py``) and then held fixed (``fluid.viscosity``) on every grid, so only the
+   grid changes. Fidelities:
+
+   * closed forms (``core/models.py``): ``e_RB = 1 - St_c/St``; ``e_Iz``; ``e_general`` with
+     the contact time measured by the finest DNS;
+   * the lubrication/spring ODE (``core/ode_model.py``): leading-order lubrication (eq. Flub)
+     and Jeffrey-Onishi lubrication, both with the lubrication frozen at ``eta R`` during
+     contact (the seed's damped oscillator), and Jeffrey-Onishi followed along the contact;
+   * DNS (``core.simulation.run_scene`` through the cached sweep ``verification/sweep.py``)
+     on a ladder refined by about ``sqrt 2`` in cells per diameter, cells across ``eta R``
+     and x cells per radius in the neck (kept at 5 x gap cells, the presets' ratio): quick
+     tier on ``seed-rebound-quick.toml`` (release from 30 R: a shorter fall than the seed's
+     90 R) with (10, 5, 25), (14, 7, 35), (20, 10, 50), (28, 14, 70); full tier on
+     ``seed-rebound.toml`` with (10, 7, 35), (15, 10, 50), (21, 14, 70), (30, 20, 100),
+     the last one the seed's resolution. ``steps_per_contact`` stays at the seed's 40.
+
+   The reduced models are evaluated twice: at the scene's nominal St (the drag estimate of
+   ``V_t``, the way they are used without any DNS) and at the St measured by the finest
+   DNS (then only the rebound model differs, not the terminal velocity).
+
+   Reference. The Richardson extrapolate of the three finest DNS levels (Celik et al. 2008,
+   ``verification/convergence.gci``, grid size ``h = eta R / gap_cells``) if they converge
+   monotonically with an apparent order in [0.5, 4]; otherwise the finest DNS, and the case
+   says so. Two errors are distinguished in the table and the figure:
+
+   * discretization error of the DNS: ``e_DNS(grid) - e_ref`` along the ladder (with the
+     finest DNS as reference these are differences to the finest grid: lower bounds of the
+     true discretization error when the ladder is not in its asymptotic range);
+   * model error of the reduced models: ``e_model - e_ref``, which no refinement removes
+     (lubrication form, start at ``V_t`` from ``zeta = R``, frozen or followed lubrication
+     during contact, no flow history), reported also against the finest DNS.
+
+Timing. Cheap items (closed forms, ODE, Taylor-Green, steady Stokes) are timed in this
+process on one numba thread as the median of repetitions (closed forms: 2e4+ calls, ODE:
+up to 50 solves); each DNS is a single run in a one-worker process pool, timed by the sweep
+(``wall_time_s`` and ``cpu_time_s`` of the task, read back from the cache for runs that were
+cached: then the time is the one measured when the run was made). The machine is shared
+(2 cores, other jobs): wall times move by tens of percent between runs; CPU times are
+reported alongside, and the load average is recorded in a note.
+
+Acceptance. Each study has at least 3 points; along the ladders (each Taylor-Green curve,
+the Stokes ladder at ``d/R = 1.5``, the DNS ladder of study 3) the error decreases as the
+cost increases; the three tables and figures are written. The slopes and the errors are
+metrics, not criteria (they measure the machine as much as the method).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from typing import Any
+
+import numpy as np
+
+from verification.case import register
+from verification.work_precision import (
+    Curve,
+    autonumber,
+    decreasing_with_cost,
+    loglog_slope,
+    pareto_front,
+    time_call,
+    work_precision_figure,
+)
+
+QUICK_LADDER = [(10.0, 5, 25.0), (14.0, 7, 35.0), (20.0, 10, 50.0), (28.0, 14, 70.0)]
+FULL_LADDER = [(10.0, 7, 35.0), (15.0, 10, 50.0), (21.0, 14, 70.0), (30.0, 20, 100.0)]
+JO_LADDER = [(10, 5), (14, 7), (20, 10), (28, 14), (40, 20)]
+
+PARAMS = {
+    "quick": {
+        "numba_threads": 1,
+        "tgv": {"levels": [16, 32, 64, 128, 256], "nu": 0.1, "t_end": 0.2, "dt_fixed": 0.005,
+                "cfl": 0.5, "repeat": 3, "budget_s": 2.0},
+        "jo": {"gaps": [1.5, 1.1], "criterion_gap": 1.5, "ladder": JO_LADDER, "box": 40.0,
+               "repeat": 3, "budget_s": 2.0},
+        "e": {"scene": "seed-rebound-quick.toml", "target_stokes": 40.0, "eta": 0.01,
+              "alpha": 1.0, "ladder": QUICK_LADDER, "workers": 1, "fresh": False,
+              "ode_repeat": 50, "ode_budget_s": 1.5, "closed_repeat": 15},
+    },
+    "full": {
+        "numba_threads": 1,
+        "tgv": {"levels": [16, 32, 64, 128, 256, 512], "nu": 0.1, "t_end": 0.2,
+                "dt_fixed": 0.002, "cfl": 0.5, "repeat": 5, "budget_s": 10.0},
+        "jo": {"gaps": [1.5, 1.1], "criterion_gap": 1.5, "ladder": JO_LADDER, "box": 40.0,
+               "repeat": 3, "budget_s": 20.0},
+        "e": {"scene": "seed-rebound.toml", "target_stokes": 40.0, "eta": 0.01,
+              "alpha": 1.0, "ladder": FULL_LADDER, "workers": 1, "fresh": False,
+              "ode_repeat": 50, "ode_budget_s": 3.0, "closed_repeat": 25},
+    },
+}
+
+# timings measure the machine: the report's diff lists them only when they move a lot
+_TIME_TOL = {"rel": 3.0, "abs": 1e-3}
+_TOLERANCES: dict[str, Any] = {
+    "tgv_order_per_time": (0.5, 0.05), "tgv_order_per_time_cfl": (0.5, 0.05),
+    "jo_order_per_time": (0.5, 0.05), "jo_best_wall_s": _TIME_TOL,
+    "tgv_finest_wall_s_fixed": _TIME_TOL, "tgv_finest_wall_s_cfl": _TIME_TOL,
+    "tgv_speedup_cfl_at_finest": _TIME_TOL, "jo_best_error_per_second": _TIME_TOL,
+    "load_average_start": {"rel": 10.0, "abs": 10.0},
+    "load_average_end": {"rel": 10.0, "abs": 10.0},
+    **{f"{k}_{m}_s": _TIME_TOL for k in ("wall", "cpu")
+       for m in ("e_RB", "e_Iz", "e_general", "ode_leading", "ode_jo", "ode_jo_along")},
+    **{f"{k}_dns_level{i}_s": _TIME_TOL for k in ("wall", "cpu") for i in range(1, 7)},
+}
+
+
+def _label_gap(d: float) -> str:
+    return f"d/R={d:g}"
+
+
+@register(
+    "speed-vs-error",
+    title="Work-precision: error against wall time across grids and fidelities",
+    reference="Taylor-Green exact decay; Jeffrey & Onishi 1981 force; finest DNS or its "
+              "Richardson extrapolate for e",
+    params=PARAMS,
+    headline="tgv_order_per_time",
+    tolerances=_TOLERANCES,
+)
+def run_case(ctx):
+    from verification.cases.taylor_green_space import numba_threads
+
+    load0 = _load()
+    ctx.metric("load_average_start", load0)
+    t0 = time.perf_counter()
+    with numba_threads(ctx.params.get("numba_threads")):
+        walls = {}
+        s = time.perf_counter()
+        _tgv_study(ctx, ctx.params["tgv"])
+        walls["Taylor-Green"] = time.perf_counter() - s
+        s = time.perf_counter()
+        _jo_study(ctx, ctx.params["jo"])
+        walls["Stokes cylinder-wall"] = time.perf_counter() - s
+        s = time.perf_counter()
+        _e_study(ctx, ctx.params["e"])
+        walls["restitution"] = time.perf_counter() - s
+    load1 = _load()
+    ctx.metric("load_average_end", load1)
+    have = all(f"tables/{t}.md" in ctx.tables for t in ("T-SVE-1", "T-SVE-2", "T-SVE-3")) \
+        and all(f"figures/{f}.png" in ctx.figures
+                for f in ("speed_vs_error_tgv", "speed_vs_error_jo", "speed_vs_error_e"))
+    have = have and all((ctx.out_dir / p).exists() for p in ctx.tables + ctx.figures)
+    ctx.check_true("three_studies_written", have,
+                   "the three studies each wrote a table (T-SVE-1..3) and a figure")
+    ctx.note(
+        f"Machine: {os.cpu_count()} logical CPUs, shared with other jobs; 1-minute load "
+        f"average {load0:.2f} at the start of the case and {load1:.2f} at its end "
+        f"(studies took {', '.join(f'{k} {v:.0f} s' for k, v in walls.items())}; case "
+        f"{time.perf_counter() - t0:.0f} s). Wall times are medians of repetitions for the "
+        "in-process items and single runs for the DNS; on this machine they move by tens "
+        "of percent between runs, so the slopes are good to about +-0.1 and the CPU times "
+        "(also tabulated) are the steadier measure of cost.")
+
+
+def _load() -> float:
+    try:
+        return float(os.getloadavg()[0])
+    except (OSError, AttributeError):
+        return math.nan
+
+
+# =========================================================================== study 1
+
+def _cfl_dt(h: float, t_end: float, cfl: float, u_max: float = 1.0) -> float:
+    n = int(math.ceil(t_end / (cfl * h / u_max) - 1e-9))
+    return t_end / n
+
+
+def _tgv_study(ctx, p):
+    from verification.taylor_green import TaylorGreen, periodic_box, run, velocity_error
+
+    tg = TaylorGreen(nu=p["nu"])
+    T = p["t_end"]
+    choices = {f"fixed dt={p['dt_fixed']:g}": lambda h: p["dt_fixed"],
+               f"CFL {p['cfl']:g}": lambda h: _cfl_dt(h, T, p["cfl"])}
+    run(tg, periodic_box(p["levels"][0]), p["dt_fixed"], T)  # warm-up: numba, FFT plans
+    rows, curves, data = [], [], {}
+    for name, dt_of in choices.items():
+        cost, cpu, err = [], [], []
+        for n in p["levels"]:
+            grid = periodic_box(n)
+            h = float(grid.x.widths.max())
+            dt = dt_of(h)
+            t = time_call(lambda g=grid, d=dt: run(tg, g, d, T), repeat=p["repeat"],
+                          budget_s=p["budget_s"])
+            solver, s = t.result
+            e = velocity_error(tg, solver, s)
+            cost.append(t.median_s)
+            cpu.append(t.cpu_median_s)
+            err.append(e)
+            rows.append([name, n, h, dt, int(round(T / dt)), e, t.median_s, t.cpu_median_s,
+                         t.repeats, t.spread])
+        data[name] = (cost, cpu, err)
+        curves.append(Curve(name, cost, err, labels=[str(n) for n in p["levels"]],
+                            marker="o" if name.startswith("fixed") else "s"))
+    names = list(choices)
+    fit_fixed = loglog_slope(*data[names[0]][::2], last=3)
+    fit_cfl = loglog_slope(*data[names[1]][::2], last=3)
+    ctx.metric("tgv_order_per_time", fit_fixed.slope)
+    ctx.metric("tgv_order_per_time_cfl", fit_cfl.slope)
+    ctx.metric("tgv_order_per_cpu_time", loglog_slope(*data[names[0]][1:], last=3).slope)
+    ctx.metric("tgv_min_error_fixed", min(data[names[0]][2]))
+    ctx.metric("tgv_min_error_cfl", min(data[names[1]][2]))
+    ctx.metric("tgv_finest_wall_s_fixed", data[names[0]][0][-1])
+    ctx.metric("tgv_finest_wall_s_cfl", data[names[1]][0][-1])
+    ctx.metric("tgv_speedup_cfl_at_finest", data[names[0]][0][-1] / data[names[1]][0][-1])
+    ctx.metric("tgv_error_ratio_cfl_vs_fixed_at_finest",
+               data[names[1]][2][-1] / data[names[0]][2][-1])
+    for name in names:
+        cost, _, err = data[name]
+        key = "fixed" if name.startswith("fixed") else "cfl"
+        ctx.check(f"tgv_points_{key}", len(err), ">=", 3)
+        ctx.check_true(f"tgv_error_decreases_with_cost_{key}", decreasing_with_cost(cost, err),
+                       f"Taylor-Green, {name}: the error decreases as the wall time grows")
+    front = pareto_front([c for n in names for c in data[n][0]],
+                         [e for n in names for e in data[n][2]])
+    flat = [(n, lev) for n in names for lev in p["levels"]]
+    on_front = {flat[i] for i in front}
+    for r in rows:
+        r.append("yes" if (r[0], r[1]) in on_front else "")
+    ctx.table("T-SVE-1", f"Taylor-Green work-precision (nu={p['nu']:g}, T={T:g}, periodic "
+              "uniform n x n): max-norm velocity error against wall time per answer (median "
+              "of repetitions, one numba thread)",
+              ["dt choice", "n", "h", "dt", "steps", "error u,v", "wall [s]", "CPU [s]",
+               "repetitions", "spread (max-min)/median", "Pareto"], rows,
+              float_format="{:.4g}")
+    fig = work_precision_figure(curves, title="speed-vs-error: Taylor-Green (labels: n)",
+                                ylabel="max |u - u_exact|", slope_of=names, slope_last=3)
+    ctx.figure("speed_vs_error_tgv", fig)
+    ctx.note(f"T-SVE-1: slope of log error against log wall time over the three costliest "
+             f"grids: {fit_fixed.slope:.2f} with {names[0]} (expected about -1: cost ~ n^2, "
+             f"error ~ n^-2), {fit_cfl.slope:.2f} with {names[1]} (expected about -2/3: cost "
+             f"~ n^3). At the finest grid the CFL step is "
+             f"{data[names[0]][0][-1] / data[names[1]][0][-1]:.1f}x cheaper for an error "
+             f"{data[names[1]][2][-1] / data[names[0]][2][-1]:.4f}x the fixed-dt one: the "
+             "temporal error is negligible against the spatial one at both steps.")
+
+
+# =========================================================================== study 2
+
+def _jo_study(ctx, p):
+    from verification.ibm_setups import jeffrey_onishi, steady_wall_force
+
+    box = p["box"]
+    ladder = [tuple(x) for x in p["ladder"]]
+    c0, g0 = ladder[0]
+    steady_wall_force(p["gaps"][0], c0, g0, box)  # warm-up: numba kernels of the IBM
+    rows, curves, data = [], [], {}
+    for d in p["gaps"]:
+        ref = jeffrey_onishi(d)
+        cost, cpu, err = [], [], []
+        for cpd, gap in ladder:
+            t = time_call(lambda d=d, c=cpd, g=gap: steady_wall_force(d, c, g, box),
+                          repeat=p["repeat"], budget_s=p["budget_s"])
+            r = t.result
+            rel = (r.coefficient - ref) / ref
+            cost.append(t.median_s)
+            cpu.append(t.cpu_median_s)
+            err.append(abs(rel))
+            nx, ny = r.grid.shape
+            rows.append([_label_gap(d), cpd, gap, f"{nx} x {ny}", r.coefficient, ref, rel,
+                         t.median_s, t.cpu_median_s, t.repeats, r.iterations,
+                         "ok" if r.gmres_info == 0 else f"gmres info {r.gmres_info}"])
+        data[d] = (cost, cpu, err)
+        curves.append(Curve(_label_gap(d), cost, err,
+                            labels=[f"{c:g}/{g}" for c, g in ladder],
+                            marker="o" if d == p["criterion_gap"] else "s"))
+    dc = p["criterion_gap"]
+    cost, cpu, err = data[dc]
+    fit = loglog_slope(cost, err, last=3)
+    ctx.metric("jo_order_per_time", fit.slope)
+    ctx.metric("jo_order_per_cpu_time", loglog_slope(cpu, err, last=3).slope)
+    for d, (cs, _, es) in data.items():
+        tag = f"{d:g}".replace(".", "p")
+        k = int(np.argmin(es))
+        ctx.metric(f"jo_best_rel_error_d{tag}", es[k])
+        ctx.metric(f"jo_best_wall_s_d{tag}", cs[k])
+        ctx.metric(f"jo_finest_rel_error_d{tag}", es[-1])
+    k = int(np.argmin(err))
+    ctx.metric("jo_best_error", err[k])
+    ctx.metric("jo_best_wall_s", cost[k])
+    # the accuracy one second of wall time buys: best error among the grids of the
+    # criterion ladder that cost at most 1 s (NaN if none does)
+    within = [e for cs, e in zip(cost, err, strict=True) if cs <= 1.0]
+    ctx.metric("jo_best_error_per_second", min(within) if within else math.nan)
+    for d, (_, _, es) in data.items():
+        ctx.check(f"jo_points_{_label_gap(d)}", len(es), ">=", 3)
+    ctx.check_true("jo_error_decreases_with_cost", decreasing_with_cost(cost, err),
+                   f"Stokes cylinder-wall at {_label_gap(dc)}: the force error decreases as "
+                   "the wall time grows")
+    other = [d for d in p["gaps"] if d != dc]
+    for d in other:
+        cs, _, es = data[d]
+        mono = decreasing_with_cost(cs, es)
+        ctx.metric(f"jo_monotone_{_label_gap(d)}", float(mono))
+        if not mono:
+            k2 = int(np.argmin(es))
+            ctx.note(f"T-SVE-2, {_label_gap(d)}: the error is not monotone in the cost: it "
+                     f"falls to {es[k2]:.2g} at {cs[k2]:.2g} s (grid {ladder[k2][0]:g}/"
+                     f"{ladder[k2][1]}) and is {es[-1]:.2g} on the finest grid: below about "
+                     "1e-3 the remaining error is not one power of the grid size (presumably "
+                     "several contributions of similar size: film, disc surface, box), "
+                     "so this curve is shown but not used for the criterion.")
+    ctx.table("T-SVE-2", f"Stokes cylinder-wall force work-precision (box {box:g} R, ratio "
+              "1.1): F/(mu V) against Jeffrey & Onishi, wall time of the whole solve "
+              "(median of up to 3 runs within a budget)",
+              ["gap", "cells per D", "gap cells", "grid", "F/(mu V)", "Jeffrey-Onishi",
+               "rel. error", "wall [s]", "CPU [s]", "repetitions", "GMRES its", "solver"],
+              rows, float_format="{:.5g}")
+    fig = work_precision_figure(curves, title="speed-vs-error: Stokes cylinder-wall force "
+                                "(labels: cells per D / gap cells)",
+                                ylabel="|F - F_JO| / F_JO", slope_of=[_label_gap(dc)],
+                                slope_last=3, front=False)
+    ctx.figure("speed_vs_error_jo", fig)
+    ctx.note(f"T-SVE-2: at {_label_gap(dc)} the error falls from {err[0]:.3g} "
+             f"({cost[0]:.2g} s) to {err[-1]:.3g} ({cost[-1]:.2g} s), slope {fit.slope:.2f} "
+             "against wall time over the three costliest grids; the grids refine cells per "
+             "diameter and cells across the gap together, by about sqrt 2 per level.")
+
+
+# =========================================================================== study 3
+
+def _dns_scenes(p):
+    from core.scene import load_scene
+    from verification.provenance import ROOT
+
+    base = load_scene(ROOT / "scenes" / p["scene"])
+    base = base.with_overrides(**{"fluid.target_stokes": float(p["target_stokes"]),
+                                  "contact.eta": float(p["eta"]),
+                                  "contact.alpha": float(p["alpha"])})
+    mu = float(base.fluid_viscosity)  # computed once, then held fixed on every grid
+    scenes = [base.with_overrides(**{"fluid.viscosity": mu,
+                                     "grid.cells_per_diameter": float(cpd),
+                                     "grid.gap_cells": int(gap),
+                                     "grid.x_gap_cells_per_radius": float(xg)})
+              for cpd, gap, xg in p["ladder"]]
+    return base, mu, scenes
+
+
+def _f(x) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _e_study(ctx, p):
+    from core import models as M
+    from core import ode_model as O
+    from verification.convergence import gci
+    from verification.sweep import run_sweep
+
+    base, mu, scenes = _dns_scenes(p)
+    b, c, fl = base.body, base.contact, base.fluid
+    v_t_nominal = float(base.estimated_terminal_velocity)
+    R, D = b.radius, b.diameter
+    rho_star = float(M.effective_density(b.density, fl.density))
+    m_star = rho_star * math.pi * R**2
+    St_c = float(M.critical_stokes(c.eta))
+    lam = float(M.lubrication_coefficient(mu, c.eta))
+
+    # ---- DNS ladder (single runs, one worker: the timing of one run is not shared)
+    res = run_sweep(scenes, workers=p["workers"], fresh=p["fresh"], progress=ctx.progress,
+                    desc="speed-vs-error DNS")
+    dns = []
+    for (cpd, gap, xg), s, r, inf in zip(p["ladder"], scenes, res, res.info, strict=True):
+        dns.append({"cpd": cpd, "gap": gap, "xg": xg, "cells": s.n_cells,
+                    "e": _f(r.get("e")), "St": _f(r.get("St")), "V_t": _f(r.get("V_t")),
+                    "t_c": _f(r.get("t_c")), "status": r.get("status"),
+                    "message": r.get("message"), "plateau": r.get("plateau"),
+                    "wall": _f(inf.get("wall_time_s")), "cpu": _f(inf.get("cpu_time_s")),
+                    "origin": inf.get("origin"), "h": c.eta * R / gap,
+                    "steps": r.get("steps")})
+    ok = [x for x in dns if math.isfinite(x["e"])]
+    if len(ok) < 2:
+        raise RuntimeError("speed-vs-error: fewer than two DNS levels gave e: "
+                           + "; ".join(f"{x['cpd']:g}/{x['gap']}: {x['status']} "
+                                       f"{x['message']}" for x in dns))
+    fine = ok[-1]
+
+    # ---- reference: Richardson extrapolate of the three finest levels, or the finest DNS
+    g = None
+    if len(ok) >= 3:
+        three = ok[-3:]
+        g = gci([x["e"] for x in three], h=[x["h"] for x in three])
+    use_rich = bool(g is not None and g.convergence == "monotonic" and 0.5 <= g.p <= 4.0
+                    and math.isfinite(g.phi_ext21))
+    if use_rich:
+        e_ref, ref_name = g.phi_ext21, "Richardson extrapolate of the three finest DNS"
+        why = (f"the three finest levels converge monotonically with apparent order "
+               f"p = {g.p:.2f} (in [0.5, 4]); GCI_fine = {100 * g.gci_fine:.2g} %")
+    else:
+        e_ref, ref_name = fine["e"], "finest DNS"
+        if g is None:
+            state = "fewer than three DNS levels"
+        elif g.converged:
+            state = f"Celik: {g.convergence}, apparent order {g.p:.2f} outside [0.5, 4]"
+        else:
+            pairs = zip(ok[-3:-1], ok[-2:], strict=True)
+            diffs = ", ".join(f"{abs(a['e'] - z['e']):.2g}" for a, z in pairs)
+            state = (f"Celik: {g.convergence}: the differences between successive levels, "
+                     f"{diffs}, do not shrink with refinement")
+        why = (f"the three finest levels are not in the asymptotic range ({state}), so a "
+               "Richardson extrapolate would not be reliable; the DNS errors are then "
+               "differences to the finest grid, lower bounds of the discretization error")
+    # what the reference itself is uncertain by, at least: its last change under refinement
+    # (with a Richardson reference: the GCI band of the finest level)
+    prev = ok[-2]
+    ref_unc = g.gci_fine_abs if use_rich else abs(fine["e"] - prev["e"])
+    ctx.metric("reference_is_richardson", float(use_rich))
+    ctx.metric("e_ref", e_ref)
+    ctx.metric("e_ref_uncertainty", ref_unc)
+    ctx.metric("e_dns_fine", fine["e"])
+    ctx.metric("St_dns_fine", fine["St"])
+    ctx.metric("t_c_dns_fine", fine["t_c"])
+    ctx.metric("viscosity", mu)
+    ctx.metric("e_dns_monotone_convergence",
+               float(g is not None and g.convergence == "monotonic"))
+    if g is not None and g.converged:
+        ctx.metric("e_dns_apparent_order", g.p)
+        ctx.metric("e_dns_gci_fine", g.gci_fine)
+        ctx.metric("e_dns_richardson", g.phi_ext21)
+
+    # ---- reduced models at the nominal St and at the finest DNS's St
+    v_t_dns = abs(fine["V_t"])
+
+    def st_of(v_t):
+        return float(M.stokes_number(b.density, fl.density, D, v_t, mu))
+
+    St_nom, St_dns = st_of(v_t_nominal), st_of(v_t_dns)
+    tau_dns = fine["t_c"]
+
+    def ode_scene(v_t, lub, cl):
+        return O.Scene(mu=mu, radius=R, rho_p=b.density, rho_f=fl.density, v_t=v_t,
+                       eta=c.eta, alpha=c.alpha, youngs_modulus=c.youngs_modulus,
+                       lubrication=lub, contact_lubrication=cl)
+
+    models: list[tuple[str, str, str, Any]] = [
+        ("e_RB", "closed form", "e_RB = 1 - St_c/St", lambda st, v: M.e_RB(st, St_c)),
+        ("e_Iz", "closed form", "e_Iz (Izard et al. balance)", lambda st, v: M.e_Iz(st, St_c)),
+        ("e_general", "closed form", "e_general, t_c of the finest DNS",
+         lambda st, v: M.e_general(st, St_c, lam, tau_dns, m_star)),
+        ("ode_leading", "ODE", "ODE, leading-order lubrication, frozen in contact",
+         lambda st, v: O.solve(ode_scene(v, "leading", "frozen")).e),
+        ("ode_jo", "ODE", "ODE, Jeffrey-Onishi lubrication, frozen in contact",
+         lambda st, v: O.solve(ode_scene(v, "jeffrey-onishi", "frozen")).e),
+        ("ode_jo_along", "ODE", "ODE, Jeffrey-Onishi lubrication, followed in contact",
+         lambda st, v: O.solve(ode_scene(v, "jeffrey-onishi", "along")).e),
+    ]
+    mres = {}
+    for key, fid, desc, fn in models:
+        def call(fn=fn):
+            return fn(St_nom, v_t_nominal)
+
+        if fid == "closed form":
+            number = autonumber(call, target_s=0.01)
+            t = time_call(call, repeat=p["closed_repeat"], number=number, warmup=1)
+        else:
+            t = time_call(call, repeat=p["ode_repeat"], warmup=1, budget_s=p["ode_budget_s"])
+        e_nom = float(t.result)
+        e_at_dns = float(fn(St_dns, v_t_dns))
+        mres[key] = {"fid": fid, "desc": desc, "e_nom": e_nom, "e_dns": e_at_dns, "t": t}
+        ctx.metric(f"wall_{key}_s", t.median_s)
+        ctx.metric(f"cpu_{key}_s", t.cpu_median_s)
+        ctx.metric(f"e_{key}", e_nom)
+        ctx.metric(f"e_{key}_at_dns_st", e_at_dns)
+    ctx.metric("e_dns_fine_minus_ode", fine["e"] - mres["ode_leading"]["e_nom"])
+    ctx.metric("e_dns_fine_minus_ode_jo", fine["e"] - mres["ode_jo"]["e_nom"])
+    ctx.metric("e_dns_fine_minus_e_rb", fine["e"] - mres["e_RB"]["e_nom"])
+    ctx.metric("e_dns_fine_minus_e_general", fine["e"] - mres["e_general"]["e_nom"])
+    for key, m in mres.items():
+        m["err_nom"] = m["e_nom"] - e_ref
+        m["err_dns"] = m["e_dns"] - e_ref
+        ctx.metric(f"model_error_{key}", m["err_nom"])
+        ctx.metric(f"model_error_{key}_at_dns_st", m["err_dns"])
+
+    # ---- DNS discretization errors, metrics
+    for i, x in enumerate(dns, 1):
+        x["err"] = x["e"] - e_ref
+        is_ref = (not use_rich) and x is fine
+        x["is_ref"] = is_ref
+        ctx.metric(f"e_dns_level{i}", x["e"])
+        ctx.metric(f"wall_dns_level{i}_s", x["wall"])
+        ctx.metric(f"cpu_dns_level{i}_s", x["cpu"])
+    ladder = [x for x in ok if not x["is_ref"]]
+    ctx.metric("dns_discretization_error_coarsest", abs(ladder[0]["err"]))
+    ctx.metric("dns_discretization_error_finest_nonref", abs(ladder[-1]["err"]))
+    # e_general takes the DNS's contact time: not an independent reduced model
+    indep = [k for k in mres if k != "e_general"]
+    best_model = min(indep, key=lambda k: abs(mres[k]["err_nom"]))
+    ctx.metric("best_model_abs_error", abs(mres[best_model]["err_nom"]))
+    ctx.metric("best_model_abs_error_at_dns_st", min(abs(mres[k]["err_dns"]) for k in indep))
+
+    # ---- table
+    rows = []
+    for x in dns:
+        kind = ("reference" if x["is_ref"] else
+                f"discretization (DNS vs {'extrapolate' if use_rich else 'finest DNS'})")
+        rows.append(["DNS", f"{x['cpd']:g} / {x['gap']} / {x['xg']:g}", x["cells"], x["St"],
+                     x["wall"], x["cpu"], f"single run ({x['origin']})", x["e"],
+                     "-" if x["is_ref"] else x["err"], "-" if x["is_ref"] else abs(x["err"]),
+                     kind, "-"])
+    if use_rich:
+        rows.append(["Richardson", "3 finest DNS", "-", "-", "-", "-", "-", e_ref, 0.0, 0.0,
+                     f"reference (GCI_fine {100 * g.gci_fine:.2g} %)", "-"])
+    def model_kind(err):
+        return "model (vs reference)" if abs(err) > ref_unc else \
+            "model, within the reference's uncertainty"
+
+    for at_dns in (False, True):
+        for m in mres.values():
+            t = m["t"]
+            e_m, err = (m["e_dns"], m["err_dns"]) if at_dns else (m["e_nom"], m["err_nom"])
+            rows.append([m["fid"], m["desc"] + (" [St of the finest DNS]" if at_dns else ""),
+                         "-", St_dns if at_dns else St_nom, t.median_s, t.cpu_median_s,
+                         t.describe(), e_m, err, abs(err), model_kind(err), e_m - fine["e"]])
+    ctx.table("T-SVE-3", f"Restitution coefficient e across fidelities ({p['scene']}, "
+              f"eta={c.eta:g}, alpha={c.alpha:g}, target St {p['target_stokes']:g}, fixed "
+              f"mu = {mu:.6g} Pa s); reference: {ref_name} (e_ref = {e_ref:.5f}). "
+              "Discretization error (DNS ladder) and model error (reduced models) are "
+              "kept apart",
+              ["fidelity", "method / grid (cells per D / gap cells / x cells per R)",
+               "cells", "St", "wall [s]", "CPU [s]", "timing", "e", "e - e_ref",
+               "|e - e_ref|", "error kind", "e - e_DNS,finest"], rows,
+              float_format="{:.4g}")
+
+    # ---- criteria
+    n_points = len(ok) + len(mres)
+    ctx.check("e_points", n_points, ">=", 3)
+    ctx.check("e_dns_levels", len(ok), ">=", 3)
+    ctx.check_true("e_dns_error_decreases_with_cost",
+                   len(ladder) >= 2 and decreasing_with_cost([x["wall"] for x in ladder],
+                                                             [abs(x["err"]) for x in ladder]),
+                   f"DNS ladder: |e - e_ref| ({ref_name}) decreases as the wall time grows")
+
+    # ---- figure
+    _e_figure(ctx, ladder, dns, mres, e_ref, ref_name, g if use_rich else None, ref_unc)
+
+    ctx.note(f"T-SVE-3 reference: {ref_name}, because {why}.")
+    ctx.note(
+        f"T-SVE-3: the reduced models are evaluated at the nominal St = {St_nom:.4g} (drag "
+        f"estimate of V_t = {v_t_nominal:.4g} m/s) and at the St = {St_dns:.4g} the finest "
+        f"DNS reached (|V_t| = {v_t_dns:.4g} m/s). Their errors are model errors: the "
+        f"closest independent one, {mres[best_model]['desc']}, is off by "
+        f"{mres[best_model]['err_nom']:+.4f} ({mres[best_model]['err_dns']:+.4f} at the DNS's "
+        f"St), the coarsest DNS ({ladder[0]['cpd']:g}/{ladder[0]['gap']}, "
+        f"{ladder[0]['wall']:.3g} s) by {ladder[0]['err']:+.4f} (discretization). The "
+        f"reference is itself uncertain by at least {ref_unc:.2g} ("
+        + ("its GCI band" if use_rich else "its change from the previous level") +
+        "): model errors below that are not resolved by this reference and are marked so. "
+        "e_general uses the contact time of the finest DNS, so it needs a DNS first (its "
+        "wall time is only the formula's) and is not counted as an independent model. The "
+        "DNS ladder keeps steps_per_contact = 40: the contact integration error is not "
+        "refined away and is part of the reference.")
+
+
+def _e_figure(ctx, ladder, dns, mres, e_ref, ref_name, g, ref_unc):
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12.0, 4.8))
+    markers = {"e_RB": "v", "e_Iz": "<", "e_general": ">", "ode_leading": "D",
+               "ode_jo": "s", "ode_jo_along": "P"}
+    curves = [Curve("DNS (discretization error)", [x["wall"] for x in ladder],
+                    [abs(x["err"]) for x in ladder],
+                    labels=[f"{x['cpd']:g}/{x['gap']}" for x in ladder], marker="o",
+                    style={"color": "k"})]
+    for i, (key, m) in enumerate(mres.items()):
+        color = f"C{i}"
+        curves.append(Curve(f"{key} (model error)", [m["t"].median_s], [abs(m["err_nom"])],
+                            line=False, marker=markers[key], style={"color": color}))
+        curves.append(Curve(f"_{key} at DNS St", [m["t"].median_s], [abs(m["err_dns"])],
+                            line=False, marker=markers[key],
+                            style={"color": color, "markerfacecolor": "none"}))
+    work_precision_figure(curves, ax=ax1, ylabel=f"|e - e_ref| (ref: {ref_name})",
+                          title="speed-vs-error: e at one St (open markers: models at the "
+                                "DNS's St)",
+                          legend={"loc": "upper center", "bbox_to_anchor": (0.5, -0.14),
+                                  "ncol": 3})
+    if math.isfinite(ref_unc) and ref_unc > 0:
+        ax1.axhline(ref_unc, color="0.4", lw=1, ls=":")
+        ax1.annotate("reference uncertainty (at least)", (0.02, ref_unc),
+                     xycoords=("axes fraction", "data"), ha="left", va="bottom", fontsize=7)
+    # right: e itself against cost
+    ax2.axhline(e_ref, color="k", lw=1, ls="--", label=f"e_ref = {e_ref:.4f}")
+    if math.isfinite(ref_unc) and ref_unc > 0:
+        ax2.axhspan(e_ref - ref_unc, e_ref + ref_unc, color="0.8", alpha=0.5,
+                    label="GCI band" if g is not None else "reference uncertainty (at least)")
+    xs = [x for x in dns if math.isfinite(x["e"])]
+    ax2.plot([x["wall"] for x in xs], [x["e"] for x in xs], "ko-", label="DNS")
+    for i, (key, m) in enumerate(mres.items()):
+        ax2.plot([m["t"].median_s], [m["e_nom"]], markers[key], color=f"C{i}", label=key)
+        ax2.plot([m["t"].median_s], [m["e_dns"]], markers[key], color=f"C{i}",
+                 markerfacecolor="none")
+    ax2.set_xscale("log")
+    ax2.set_xlabel("wall time per answer (s)")
+    ax2.set_ylabel("e")
+    ax2.grid(True, which="both", alpha=0.3)
+    ax2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=4)
+    ax2.set_title("e against cost (open markers: models at the DNS's St)", fontsize=10)
+    ctx.figure("speed_vs_error_e", fig)

@@ -570,6 +570,16 @@ def _e_study(ctx, p):
     _e_figure(ctx, ladder, dns, mres, e_ref, ref_name, g if use_rich else None, ref_unc)
 
     ctx.note(f"T-SVE-3 reference: {ref_name}, because {why}.")
+    st_ratio = ctx.metric("st_dns_over_nominal", St_dns / St_nom)
+    shift = max(abs(m["err_dns"] - m["err_nom"]) for k, m in mres.items() if k in indep)
+    ctx.metric("model_error_shift_nominal_to_dns_st", shift)
+    ctx.note(
+        f"T-SVE-3: the finest DNS reached St = {St_dns:.4g}, {100 * (st_ratio - 1):+.1f} % "
+        f"from the nominal {St_nom:.4g} (the drag estimate of V_t behind target_stokes); the "
+        f"independent models' errors change by up to {shift:.3g} between the two St. Where "
+        "that change is larger than the errors themselves, the agreement at the nominal St "
+        "is partly a cancellation between the V_t estimate and the rebound model: the rows "
+        "at the DNS's St are the comparison of the rebound physics alone.")
     ctx.note(
         f"T-SVE-3: the reduced models are evaluated at the nominal St = {St_nom:.4g} (drag "
         f"estimate of V_t = {v_t_nominal:.4g} m/s) and at the St = {St_dns:.4g} the finest "

@@ -33,8 +33,14 @@ def _unpack(fs: FluidSolver, x: np.ndarray, s: FluidState) -> FluidState:
 
 def steady_stokes(fs: FluidSolver, dt: float, hook: Callable | None = None,
                   state: FluidState | None = None, rtol: float = 1e-9,
-                  maxiter: int = 400) -> tuple[FluidState, dict]:
-    """Fixed point of ``fs.step(., dt, hook)`` (Stokes solver, frozen geometry)."""
+                  maxiter: int = 4000, restart: int = 1000) -> tuple[FluidState, dict]:
+    """Fixed point of ``fs.step(., dt, hook)`` (Stokes solver, frozen geometry).
+
+    At most ``maxiter`` GMRES iterations in all (cycles of ``restart``: restarting early
+    costs several times more iterations here, 1528 at 300 against 345 unrestarted for the
+    Jeffrey-Onishi problem at d/a = 1.1; memory is ``restart`` state vectors). The returned
+    info says whether ``rtol`` was reached (``converged``) and how far it got.
+    """
     if fs.advection:
         raise ValueError("steady_stokes needs a Stokes solver (advection=False)")
     s = state.copy() if state is not None else FluidState.zeros(fs.grid)
@@ -57,12 +63,16 @@ def steady_stokes(fs: FluidSolver, dt: float, hook: Callable | None = None,
 
     A = spla.LinearOperator((n, n), matvec=matvec, dtype=float)
     res: list[float] = []
-    x, info = spla.gmres(A, b, x0=x0, rtol=rtol, atol=0.0, restart=maxiter,
-                         maxiter=maxiter, callback=res.append, callback_type="pr_norm")
+    restart = max(1, min(restart, maxiter))
+    cycles = -(-maxiter // restart)  # scipy's maxiter counts restart cycles
+    x, info = spla.gmres(A, b, x0=x0, rtol=rtol, atol=0.0, restart=restart,
+                         maxiter=cycles, callback=res.append, callback_type="pr_norm")
     _unpack(fs, x, s)
     # one plain step from the fixed point leaves the hook's outputs (forces) consistent
     final = step(x)
     change = float(np.max(np.abs(final - x)) / max(np.max(np.abs(x)), 1e-300))
     _unpack(fs, final, s)
-    return s, {"gmres_info": int(info), "steps": count["steps"] + 1,
-               "iterations": len(res), "fixed_point_change": change}
+    return s, {"gmres_info": int(info), "converged": info == 0,
+               "steps": count["steps"] + 1, "iterations": len(res),
+               "relative_residual": float(res[-1]) if res else 0.0,
+               "fixed_point_change": change}

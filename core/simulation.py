@@ -426,7 +426,13 @@ class Simulation:
             self.F_h = box["F"]
         self.state.t = 0.0
         self.record(dt)
-        self.status, self.message = "finished", "steady"
+        if info["converged"]:
+            self.status, self.message = "finished", "steady"
+        else:
+            self.status = "not-converged"
+            self.message = (f"steady solve stopped after {info['iterations']} GMRES iterations "
+                            f"at a relative residual {info['relative_residual']:.2e} > "
+                            f"{self.settings.steady_tol:g}")
         self.steady_info = info
         return self._write(out) if out is not None else self.results()
 

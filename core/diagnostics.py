@@ -54,7 +54,8 @@ def derived_results(series: dict[str, np.ndarray], events: list, *, radius: floa
     else:
         out["Vc_over_Vt"] = out["V_c"] / vt if math.isfinite(vt) else math.nan
         out["e"] = -out["V_r"] / vt if (end is not None and math.isfinite(vt)) else math.nan
-        out["minus_Vr_over_Vc"] = -out["V_r"] / out["V_c"] if end is not None else math.nan
+        out["minus_Vr_over_Vc"] = (-out["V_r"] / out["V_c"] if end is not None
+                                   and out["V_c"] != 0.0 else math.nan)  # released at rest
         out["tc_Vt_over_D"] = (out["t_c"] * abs(vt) / (2.0 * radius)
                                if end is not None and math.isfinite(vt) else math.nan)
     gap = series["gap"]

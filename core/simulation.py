@@ -45,6 +45,7 @@ CFL_RUNAWAY = 5.0  # an adaptive run whose CFL exceeds this has blown up
 GROWTH = 1.2  # largest step-to-step growth of dt (keeps AB2 variable-step accurate)
 HOLD = 1.25  # dt is kept until the limits allow this much more
 SHRINK = 0.9  # a dt that must decrease goes this much below its limit
+APPROACH_STEPS = 3.0  # steps, at least, from the current gap to contact onset
 
 
 class SimulationError(RuntimeError):
@@ -198,12 +199,15 @@ class Simulation:
                 lim.append(math.sqrt(2.0 * st.body_cfl * h / a))
             c = b.contact
             if c is not None:
-                dt_free = min(lim)
                 gap = c.gap(s.y, b.radius)
                 if s.in_contact:  # this contact's own duration, set at its onset
                     lim.append(math.pi * math.sqrt(b.mass / s.k_n) / c.steps_per_contact)
-                elif gap < 2.0 * abs(s.v) * dt_free + 1e-12 * b.radius:
-                    lim.append(c.dt_limit(b.mass, b.radius, max(abs(s.v), 1e-300)))
+                elif s.v < 0.0:
+                    # approaching: at least APPROACH_STEPS steps to the onset, never below the
+                    # contact's limit; a sudden drop of dt (up to 80x, measured) kicks the
+                    # forcing and the force with it (30-270 W), a ramp does not (0.3-8 W)
+                    dt_c = c.dt_limit(b.mass, b.radius, abs(s.v))
+                    lim.append(max(gap / (APPROACH_STEPS * abs(s.v)), dt_c))
         elif b is not None and b.motion == "prescribed" and not self.frozen:
             speed = math.hypot(s.u, s.v)
             if speed > 0:
@@ -220,7 +224,9 @@ class Simulation:
             else:
                 dt = SHRINK * dt
         if st.stop != "steady":
-            dt = min(dt, st.t_end - self.state.t)
+            left = st.t_end - self.state.t
+            # never a sliver of a last step (its force is garbage): split what is left
+            dt = left if left <= dt else (0.5 * left if left < 2.0 * dt else dt)
         return dt
 
     # --- one step --------------------------------------------------------------------------

@@ -8,8 +8,8 @@ cases is in ``verification/cases/hard_cases.py``).
   dt, which equals ``dt / CFL``.
 - A body released in contact (gap < eta R) starts its contact at ``t = 0`` with ``k_n > 0``;
   a body released exactly at the cut-off starts it at the first step, also at ``t = 0``.
-  Pushed out by the spring, the derived results must not crash (xfail: core/diagnostics.py
-  divides by ``V_c = 0``).
+  Pushed out by the spring, the derived results must not crash (``-V_r/V_c`` is undefined
+  for ``V_c = 0``: NaN).
 - The wall check fires (kind "wall-reached", the message naming what to change) as soon as
   the surface of the body touches or crosses the wall, and not while the gap is positive.
 - Bad scene files (hypothesis: wrong types, missing keys and tables, unknown keys, zero or
@@ -163,9 +163,6 @@ def test_a_body_released_at_the_cutoff_starts_its_contact_at_the_first_step():
     assert sim.body_state.in_contact and sim.body_state.v < 0.0  # sinking into the spring
 
 
-@pytest.mark.xfail(strict=True, raises=ZeroDivisionError,
-                   reason="core/diagnostics.py derived_results: -V_r/V_c with V_c = 0 for a "
-                          "body released in contact at rest and pushed out")
 def test_a_body_pushed_out_of_a_contact_it_started_in_has_derived_results():
     sim = Simulation.from_scene(IN_CONTACT)
     res = sim.run(progress=False)  # the end event comes after ~3e-5 s

@@ -8,12 +8,14 @@ One step from ``t`` to ``t + dt`` (kinematic pressure ``p`` = pressure / density
 
    Adams-Bashforth 2 for the advection ``N`` (variable-step coefficients, Euler on the
    first step), Crank-Nicolson (``theta = 1/2``; ``theta = 1``, backward Euler, damps every
-   mode and is used to march Stokes problems to a steady state) for viscosity (``L0``: the Laplacian with homogeneous data;
-   the wall data enters through ``L u^n``). Solved by fast diagonalization.
+   mode and is used to march Stokes problems to a steady state) for viscosity (``L0``: the
+   Laplacian with homogeneous data; the wall data enters through ``L u^n``). Solved by fast
+   diagonalization.
 2. an optional hook (the immersed boundary) modifies ``u*`` in place;
 3. projection: ``L phi = D u* / dt``, ``u^(n+1) = u* - dt G phi`` and the rotational
    pressure update ``p^(n+1/2) = p^(n-1/2) + phi - theta nu D u*`` (Brown, Cortez & Minion,
-   J. Comput. Phys. 2001; ``theta nu`` in general), which keeps the pressure free of the splitting's boundary layer.
+   J. Comput. Phys. 2001; ``theta nu`` in general), which keeps the pressure free of the
+   splitting's boundary layer.
 
 A Stokes solver (``advection=False``) skips step 1's advection entirely.
 """

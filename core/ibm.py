@@ -253,8 +253,8 @@ class DiscIBM:
             return self._force_implicit(u, v, xc, yc, U, V, omega, dt, c)
         fr = self.fractions(xc, yc)
         ub, vb, dVu, dVv = self._views(fr, u, v)
-        xu, yu = self._u_pos[0][fr.iu, None], self._u_pos[1][None, fr.ju]
-        xv, yv = self._v_pos[0][fr.iv, None], self._v_pos[1][None, fr.jv]
+        yu = self._u_pos[1][None, fr.ju]
+        xv = self._v_pos[0][fr.iv, None]
         target_u = U - omega * (yu - yc)
         target_v = V + omega * (xv - xc)
         fu = fr.phi_u * (target_u - ub)  # = dt * f
@@ -338,7 +338,7 @@ class _BoxSolver:
     def _factor(self, phi: np.ndarray, c: float):
         from scipy.linalg.lapack import dgbtrf
 
-        (lx, dx_, ux), (ly, dy_, uy) = self.tx, self.ty
+        (lx, _, ux), (ly, _, uy) = self.tx, self.ty
         w = 1.0 - phi  # (nbx, nby): off-diagonal scaling of each row
         diag = 1.0 - c * self.Kdiag
         # neighbours of row (i, j): x-1, x+1, y-1, y+1 coefficients of M

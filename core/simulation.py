@@ -270,7 +270,8 @@ class Simulation:
             if bad.size:
                 i, j = bad[0]
                 xf, yc = self.grid.x.padded_faces(), self.grid.y.padded_centres()
-                where = f" first at x = {xf[min(i, xf.size - 1)]:.4g}, y = {yc[min(j, yc.size - 1)]:.4g}"
+                xi, yj = xf[min(i, xf.size - 1)], yc[min(j, yc.size - 1)]
+                where = f" first at x = {xi:.4g}, y = {yj:.4g}"
             raise SimulationError(f"non-finite velocity or pressure{where}",
                                   step=s.step, t=s.t, kind="blow-up")
         if self.fluid.advection:

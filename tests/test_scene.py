@@ -840,7 +840,8 @@ def test_closed_form_cell_count_equals_the_built_banded_grid(xb, yb, ratio):
     try:
         s = parse_scene(d)
     except SceneError as e:
-        assert all("beyond" in ln or "at least 2 are needed" in ln or "cannot close" in ln for ln in e.errors), e.errors
+        ok = ("beyond", "at least 2 are needed", "cannot close")
+        assert all(any(w in ln for w in ok) for ln in e.errors), e.errors
         return
     assert build_grid(s).shape == grid_shape(s)
 

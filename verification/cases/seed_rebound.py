@@ -24,8 +24,6 @@ import math
 import time
 from pathlib import Path
 
-import numpy as np
-
 from verification.case import register
 
 ROOT = Path(__file__).resolve().parents[2]

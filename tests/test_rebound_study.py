@@ -1,0 +1,232 @@
+"""The critical-Stokes estimators and helpers of verification/rebound_study.py, on synthetic
+data (no DNS): exact e_RB data returns the St_c it was made with, bracketing follows the
+rebound flags, the power-law fit returns a known exponent, the adaptive bracketing adds the
+right runs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from core import models as M
+from verification import rebound_study as RS
+
+
+def _run(St, e, *, eta=0.01, alpha=1.0, rebounded=None, vc=None, target=None, ok=True):
+    rebounded = (e > 0) if rebounded is None else rebounded
+    return RS.Run(eta=eta, alpha=alpha, target_st=St if target is None else target,
+                  status="finished", message="rebound" if rebounded else "settled",
+                  St=St if ok else math.nan, Re=St, V_t=-0.3,
+                  Vc_over_Vt=e if vc is None else vc, minus_Vr_over_Vc=1.0, e=e,
+                  t_c=1e-5, tc_Vt_over_D=1e-3, min_gap_over_R=0.005, contact=rebounded,
+                  rebounded=rebounded, mu=0.01, k_n=1e8, steps=1000, cells=20000,
+                  wall_time_s=10.0, cpu_time_s=8.0, origin="ran", mstar=9e3 * math.pi * 1e-6)
+
+
+# --------------------------------------------------------------------------- e_RB fit
+
+@pytest.mark.parametrize("st_c", [5.96, 18.86, 42.0])
+def test_fit_exact_e_rb_returns_its_st_c(st_c):
+    St = st_c * np.array([1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 26.5])
+    fit = RS.fit_stc_rb(St, M.e_RB(St, st_c))
+    assert fit.st_c == pytest.approx(st_c, rel=1e-12)
+    assert fit.rms < 1e-12 and fit.n == St.size
+    assert fit.stderr < 1e-10
+
+
+def test_clipped_fit_with_points_below_st_c():
+    """Exact data of max(0, 1 - St_c/St) including runs below St_c (e = 0) return St_c;
+    the unclipped line would be pulled away by them."""
+    st_c = 18.86
+    St = np.array([8.0, 12.0, 15.0, 25.0, 40.0, 100.0, 500.0])
+    e = M.e_RB(St, st_c)
+    fit = RS.fit_stc_rb(St, e)
+    assert fit.st_c == pytest.approx(st_c, rel=1e-12)
+    assert fit.n == 4 and fit.rms < 1e-12
+    assert abs(RS.fit_stc_rb(St, e, clip=False).st_c - st_c) > 1.0
+
+
+def test_clipped_fit_is_the_global_minimum():
+    rng = np.random.default_rng(3)
+    St = np.geomspace(3, 500, 12)
+    y = np.maximum(M.e_RB(St, 5.96) + rng.normal(0, 0.02, St.size), 0.0)
+    fit = RS.fit_stc_rb(St, y)
+
+    def sse(s):
+        return np.sum((y - np.maximum(1 - s / St, 0)) ** 2)
+
+    scan = np.linspace(0.01, 50, 20001)
+    assert sse(fit.st_c) <= min(sse(s) for s in scan) + 1e-12
+    assert fit.st_c == pytest.approx(5.96, abs=0.5)
+
+
+def test_asymptote_fit():
+    St = np.array([40.0, 100.0, 200.0, 500.0])
+    f = RS.fit_asymptote(St, 0.9 - 15.0 / St)
+    assert f.A == pytest.approx(0.9, rel=1e-12) and f.S == pytest.approx(15.0, rel=1e-10)
+    assert math.isnan(RS.fit_asymptote([40.0], [0.5]).A)
+
+
+def test_counts_as_rebound():
+    assert RS.counts_as_rebound(_run(30.0, 0.3))
+    assert not RS.counts_as_rebound(_run(3.0, 0.02, rebounded=True))  # a creeping contact
+    assert not RS.counts_as_rebound(_run(3.0, 0.0))
+    assert not RS.counts_as_rebound(_run(3.0, math.nan, rebounded=True))
+
+
+def test_fit_is_the_least_squares_minimum():
+    rng = np.random.default_rng(1)
+    St = np.geomspace(25, 500, 9)
+    y = M.e_RB(St, 18.86) + rng.normal(0, 0.01, St.size)
+    fit = RS.fit_stc_rb(St, y)
+
+    def sse(s):
+        return np.sum((y - (1 - s / St)) ** 2)
+
+    for d in (-1e-3, 1e-3):
+        assert sse(fit.st_c) < sse(fit.st_c + d)
+    assert fit.st_c == pytest.approx(18.86, abs=1.0)
+
+
+def test_fit_ignores_non_finite_and_handles_empty():
+    St = np.array([30.0, 60.0, np.nan, 90.0])
+    y = np.array([1 - 20 / 30, 1 - 20 / 60, 0.5, np.nan])
+    assert RS.fit_stc_rb(St, y).st_c == pytest.approx(20.0, rel=1e-12)
+    assert RS.fit_stc_rb(St, y).n == 2
+    empty = RS.fit_stc_rb([], [])
+    assert math.isnan(empty.st_c) and empty.n == 0
+    with pytest.raises(ValueError):
+        RS.fit_stc_rb([1.0, 2.0], [0.5])
+
+
+# --------------------------------------------------------------------------- bracket
+
+def test_bracket_from_rebound_flags():
+    St = [10.0, 14.1, 23.6, 47.1, 113.0]
+    b = RS.bracket_stc(St, [False, False, True, True, True])
+    assert (b.lo, b.hi) == (14.1, 23.6)
+    assert b.closed and b.consistent
+    assert b.mid == pytest.approx(math.sqrt(14.1 * 23.6))
+
+
+def test_bracket_open_and_inverted():
+    b = RS.bracket_stc([20.0, 40.0], [True, True])
+    assert math.isnan(b.lo) and b.hi == 20.0 and not b.closed and math.isnan(b.mid)
+    b = RS.bracket_stc([5.0, 8.0], [False, False])
+    assert b.lo == 8.0 and math.isnan(b.hi) and not b.closed
+    inv = RS.bracket_stc([10.0, 20.0, 30.0], [False, True, False])  # settles above a rebound
+    assert inv.lo == 30.0 and inv.hi == 20.0 and not inv.consistent
+    nan_st = RS.bracket_stc([np.nan, 20.0], [False, True])  # a run without V_t is skipped
+    assert math.isnan(nan_st.lo) and nan_st.hi == 20.0
+
+
+def test_estimate_stc_uses_rigid_rebounds_above_the_bracket():
+    st_c = 18.86
+    St = np.array([10.0, 15.0, 25.0, 40.0, 100.0, 500.0])
+    e = M.e_RB(St, st_c)
+    runs = [_run(s, float(x)) for s, x in zip(St, e, strict=True)]
+    # soft contacts and another eta must not enter the eta = 0.01 rigid estimate
+    runs += [_run(40.0, 0.1, alpha=10.0), _run(40.0, 0.99, eta=0.1)]
+    # a failed run (no finite St) must not either
+    runs += [_run(30.0, 0.9, ok=False)]
+    # a creeping contact below the threshold (rebound at 2 % of V_t) counts as no rebound
+    runs += [_run(12.0, 0.02, rebounded=True)]
+    est = RS.estimate_stc(runs, 0.01)
+    assert (est.bracket.lo, est.bracket.hi) == (15.0, 25.0)
+    assert est.e_fit.st_c == pytest.approx(st_c, rel=1e-12)
+    assert est.vc_fit.st_c == pytest.approx(st_c, rel=1e-12)
+    assert est.e_fit.n == 4
+    assert est.model == pytest.approx(8 / (3 * math.sqrt(2)) / 0.1)
+    assert est.finite_gap_threshold == pytest.approx(est.model * 0.9)
+    assert est.best == est.e_fit.st_c
+
+
+# --------------------------------------------------------------------------- power law
+
+def test_power_law_returns_known_exponent():
+    eta = np.array([0.1, 0.05, 0.02, 0.01, 0.005])
+    f = RS.fit_power_law(eta, 1.886 * eta**-0.5)
+    assert f.b == pytest.approx(-0.5, abs=1e-12)
+    assert f.A == pytest.approx(1.886, rel=1e-12)
+    assert f.r_squared == pytest.approx(1.0) and f.n == 5
+    assert f(0.01) == pytest.approx(18.86)
+    rng = np.random.default_rng(0)
+    noisy = RS.fit_power_law(eta, 2.0 * eta**-0.45 * np.exp(rng.normal(0, 0.01, eta.size)))
+    assert noisy.b == pytest.approx(-0.45, abs=0.03)
+    assert 0 < noisy.stderr_b < 0.05
+
+
+def test_power_law_degenerate_inputs():
+    two = RS.fit_power_law([0.1, 0.01], [6.0, 19.0])
+    assert math.isfinite(two.b) and math.isnan(two.stderr_b)
+    assert math.isnan(RS.fit_power_law([0.1], [6.0]).b)
+    skip = RS.fit_power_law([0.1, 0.01, 0.005], [6.0, np.nan, -1.0])  # nothing fittable left
+    assert math.isnan(skip.b) and skip.n == 1
+
+
+# --------------------------------------------------------------------------- other helpers
+
+def test_monotone_violation():
+    assert RS.monotone_violation([1, 2, 3], [0.0, 0.5, 0.9]) == 0.0
+    assert RS.monotone_violation([3, 1, 2], [0.9, 0.0, 0.5]) == 0.0  # sorted by x first
+    assert RS.monotone_violation([1, 2, 3, 4], [0.0, 0.6, 0.5, 0.55]) == pytest.approx(0.1)
+    assert RS.monotone_violation([1, 2], [0.5, np.nan]) == 0.0
+
+
+def test_oscillator_matches_core_model():
+    mu, eta, t_c, ms = 0.012, 0.01, 2e-5, RS.m_star(8000.0, 1000.0, 1e-3)
+    lam = M.lubrication_coefficient(mu, eta)
+    assert RS.oscillator_vr_vc(mu, eta, t_c, ms) == pytest.approx(
+        -float(M.vr_over_vc(lam, t_c, ms)), rel=1e-14)
+    assert ms == pytest.approx(9000.0 * math.pi * 1e-6)
+    assert math.isnan(RS.oscillator_vr_vc(mu, eta, math.nan, ms))
+    assert RS.spring_time(1e8, ms) == pytest.approx(math.pi * math.sqrt(ms / 1e8))
+
+
+def test_grid_values_one_point_stc():
+    v = RS.grid_values({"V_t": -0.3, "V_c": -0.15, "V_r": 0.1, "e": 0.6, "St": 50.0,
+                        "t_c": 1e-5, "Vc_over_Vt": 0.5, "minus_Vr_over_Vc": 0.66})
+    assert v["V_t"] == 0.3 and v["V_c"] == 0.15 and v["stc_point"] == pytest.approx(20.0)
+
+
+def test_curve_targets_are_shared_between_cases():
+    from verification.cases import eta_refinement, rebound_st_sweep
+
+    sweep = {c["eta"]: set(RS.curve_targets(c)) for c in
+             rebound_st_sweep.PARAMS["quick"]["curves"] if c["alpha"] == 1.0}
+    eta_t = {e: set(RS.curve_targets({"eta": e, "ratios": eta_refinement.PARAMS["quick"]
+                                      ["ratios"]})) for e in (0.01, 0.1)}
+    # the eta study's points above the threshold at 0.01 and 0.1 are the sweep's (cached)
+    assert eta_t[0.1] <= sweep[0.1]
+    assert len(eta_t[0.01] & sweep[0.01]) == 2
+    assert RS.curve_targets({"eta": 0.01, "ratios": [1.0, 26.5]}) == [18.86, 499.7]
+
+
+# --------------------------------------------------------------------------- adaptive bracket
+
+def test_run_curves_adds_bracketing_runs(monkeypatch):
+    """A fake solver with a rebound threshold at St = 10 (eta = 0.1) and 17 (eta = 0.01):
+    the planned points of eta = 0.1 all rebound, so run_curves adds lower ones."""
+    calls = []
+
+    def fake_runs_of(scenes, ctx=None, desc=""):
+        calls.append(len(scenes))
+        out = []
+        for s in scenes:
+            st, eta = s.fluid.target_stokes, s.contact.eta
+            thr = 10.0 if eta == 0.1 else 17.0
+            e = max(0.0, 1 - thr / st)
+            out.append(_run(st, e, eta=eta, alpha=s.contact.alpha, target=st))
+        return out
+
+    monkeypatch.setattr(RS, "runs_of", fake_runs_of)
+    base = RS.base_scene("quick")
+    curves = [{"eta": 0.01, "alpha": 1.0, "ratios": [0.75, 1.25]},
+              {"eta": 0.1, "alpha": 1.0, "ratios": [2.0, 3.0]}]  # St 11.92, 17.88: rebound
+    runs = RS.run_curves(base, curves, bracket_etas=[0.01, 0.1], extra_rounds=3)
+    est = RS.estimate_stc(runs, 0.1)
+    assert est.bracket.closed and est.bracket.lo < 10.0 < est.bracket.hi
+    assert calls[0] == 4 and len(calls) == 2  # one extra round was enough (11.92 * 0.6)
+    assert RS.estimate_stc(runs, 0.01).bracket.closed  # needed nothing added

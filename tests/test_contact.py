@@ -1,0 +1,166 @@
+"""Spring contact (core/contact.py) and the exact piecewise body integrator (core/body.py):
+dry contact duration and restitution, onset located inside a step, release in contact,
+energy conservation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from core.body import BodyState, RigidDisc
+from core.contact import SpringContact
+
+R, RHO_P, RHO_F = 1e-3, 8000.0, 1000.0
+
+
+def _body(alpha=1.0, E=3e9, eta=0.01, gravity=0.0, dry_restitution=1.0):
+    c = SpringContact(eta=eta, alpha=alpha, youngs_modulus=E, dry_restitution=dry_restitution)
+    return RigidDisc(radius=R, density=RHO_P, rho_f=RHO_F, gravity=gravity, motion="free",
+                     dofs=("y",), contact=c)
+
+
+def _march(b: RigidDisc, s: BodyState, dt: float, force=(0.0, 0.0, 0.0), n_max=100_000,
+           until="end"):
+    F = np.array(force, float)
+    states = [s]
+    for _ in range(n_max):
+        s = b.advance(s, dt, F)
+        states.append(s)
+        if any(e.kind == until for e in b.events):
+            return s, states
+    raise AssertionError("the contact did not end")
+
+
+def _hertz(m, E, v):
+    return ((m / E) ** 2 * R / (2.0 * abs(v))) ** 0.2
+
+
+@pytest.mark.parametrize("n_c", [2, 7, 40, 333])
+def test_dry_contact_lasts_alpha_TH_and_returns_the_speed(n_c):
+    b = _body(alpha=1.0)
+    v_c = 0.2
+    m = b.mass
+    t_h = _hertz(m, 3e9, v_c)
+    tau = t_h  # alpha = 1
+    dt = tau / n_c
+    y0 = b.contact.threshold(R) + 0.37 * v_c * dt  # onset inside the first step
+    s = BodyState(t=0.0, x=0.0, y=y0, theta=0.0, u=0.0, v=-v_c, omega=0.0)
+    s, _ = _march(b, s, dt)
+    on, end = b.events[0], b.events[1]
+    assert (on.kind, end.kind) == ("onset", "end")
+    assert on.t_h == pytest.approx(t_h, rel=1e-14)
+    assert on.k_n == pytest.approx(m * math.pi**2 / t_h**2, rel=1e-13)
+    assert (end.t - on.t) / tau == pytest.approx(1.0, abs=1e-12)
+    assert end.v == pytest.approx(v_c, rel=1e-12)  # V_r = -V_c
+    assert on.t == pytest.approx(0.37 * dt, rel=1e-12)
+
+
+def test_contact_duration_scales_with_alpha():
+    for alpha in (0.5, 4.0, 10.0):
+        b = _body(alpha=alpha)
+        v_c = 0.3
+        tau = alpha * _hertz(b.mass, 3e9, v_c)
+        s = BodyState(t=0.0, x=0.0, y=b.contact.threshold(R), theta=0.0, u=0.0, v=-v_c,
+                      omega=0.0)
+        _march(b, s, tau / 40)
+        on, end = b.events[0], b.events[1]
+        assert (end.t - on.t) / tau == pytest.approx(1.0, abs=1e-12)
+        assert b.contact.duration(b.mass, R, v_c) == pytest.approx(tau, rel=1e-14)
+
+
+@given(gap=st.floats(1e-7, 1e-4), v=st.floats(-1.0, 0.05),
+       g=st.one_of(st.just(0.0), st.floats(0.5, 50.0)), frac=st.floats(0.05, 0.95))
+@settings(max_examples=60, deadline=None)
+def test_onset_is_located_inside_the_step(gap, v, g, frac):
+    """Free flight under gravity: the onset event is the analytic crossing of
+    y = (1 + eta) R, not the end of the step where the overlap is first seen."""
+    b = _body(gravity=g)
+    a = -b.buoyant_weight / b.mass
+    assume(a < 0.0 or v < -1e-6)
+    # analytic crossing of gap + v t + a t^2/2 = 0, first positive root, in the form
+    # without cancellation: t = 2 gap / (-v + sqrt(v^2 - 2 a gap))
+    t_hit = 2.0 * gap / (-v + math.sqrt(v * v - 2.0 * a * gap))
+    dt = t_hit / (3 + frac)  # the crossing falls at a fraction `frac` of the 4th step
+    y0 = b.contact.threshold(R) + gap
+    s = BodyState(t=0.0, x=0.0, y=y0, theta=0.0, u=0.0, v=v, omega=0.0)
+    for _ in range(4):
+        s = b.advance(s, dt, np.zeros(3))
+    on = next(e for e in b.events if e.kind == "onset")
+    assert on.t == pytest.approx(t_hit, rel=1e-11)
+    assert on.v == pytest.approx(v + a * t_hit, rel=1e-10, abs=1e-14)
+    assert on.y == b.contact.threshold(R)
+
+
+def test_body_released_in_contact_is_pushed_out():
+    """Released at rest with an overlap delta_0 (what Simulation.from_scene starts as a
+    contact at t = 0): the spring pushes it out after a quarter period at omega delta_0."""
+    b = _body()
+    m = b.mass
+    v_ref = 0.2  # the stiffness of the contact, as set at onset
+    k, c, t_h = b.contact.stiffness_and_damping(m, R, v_ref)
+    d0 = -0.3 * b.contact.eta * R
+    s = BodyState(t=0.0, x=0.0, y=b.contact.threshold(R) + d0, theta=0.0, u=0.0, v=0.0,
+                  omega=0.0, in_contact=True, k_n=k, c_n=c)
+    w = math.sqrt(k / m)
+    s, _ = _march(b, s, (0.5 * math.pi / w) / 13.0)
+    end = next(e for e in b.events if e.kind == "end")
+    assert end.t == pytest.approx(0.5 * math.pi / w, rel=1e-11)
+    assert end.v == pytest.approx(-w * d0, rel=1e-11)
+    assert not s.in_contact and s.v > 0.0 and s.y >= b.contact.threshold(R)
+
+
+def test_from_scene_starts_a_contact_when_released_inside_it():
+    from pathlib import Path
+
+    from core.scene import load_scene
+    from core.simulation import Simulation
+
+    path = Path(__file__).resolve().parent.parent / "scenes" / "seed-rebound.toml"
+    if not path.exists():
+        pytest.skip("no seed-rebound preset")
+    base = load_scene(path)
+    eta = base.contact.eta
+    y = (1.0 - 0.5 * eta) * base.body.radius + base.domain.y_min + eta * base.body.radius
+    sc = base.with_overrides(**{"body.y": y})
+    sim = Simulation.from_scene(sc)
+    assert sim.body_state.in_contact and sim.body_state.k_n > 0
+    assert sim.body.events[0].kind == "onset" and sim.body.events[0].t == 0.0
+
+
+@given(v_c=st.floats(0.01, 3.0), alpha=st.floats(0.3, 12.0), logE=st.floats(7.0, 11.5),
+       n_c=st.integers(3, 120))
+@settings(max_examples=50, deadline=None)
+def test_dry_contact_conserves_energy(v_c, alpha, logE, n_c):
+    """No damping, no external force: kinetic + spring energy is constant at every step
+    end inside the contact, and the body leaves at the speed it came in."""
+    E = 10.0**logE
+    b = _body(alpha=alpha, E=E)
+    m = b.mass
+    tau = alpha * _hertz(m, E, v_c)
+    dt = tau / n_c
+    y_th = b.contact.threshold(R)
+    s = BodyState(t=0.0, x=0.0, y=y_th + 0.5 * v_c * dt, theta=0.0, u=0.0, v=-v_c, omega=0.0)
+    s, states = _march(b, s, dt)
+    k = b.events[0].k_n
+    e0 = 0.5 * m * v_c**2
+    for q in states:
+        if q.in_contact:
+            e = 0.5 * m * q.v**2 + 0.5 * k * (q.y - y_th) ** 2
+            assert e == pytest.approx(e0, rel=1e-11)
+    assert b.events[1].v == pytest.approx(v_c, rel=1e-11)
+    assert (b.events[1].t - b.events[0].t) == pytest.approx(tau, rel=1e-11)
+
+
+def test_dry_restitution_dashpot_gives_the_requested_restitution():
+    for e_dry in (0.9, 0.5, 0.1):
+        b = _body(dry_restitution=e_dry)
+        v_c = 0.4
+        s = BodyState(t=0.0, x=0.0, y=b.contact.threshold(R), theta=0.0, u=0.0, v=-v_c,
+                      omega=0.0)
+        tau = _hertz(b.mass, 3e9, v_c)
+        _march(b, s, tau / 50)
+        assert b.events[1].v / v_c == pytest.approx(e_dry, rel=1e-10)

@@ -9,7 +9,8 @@ spring ``k_n = m pi^2 / (alpha T_H)^2``, ``T_H = [(m/E)^2 R/(2 V_c)]^(1/5)`` (se
 and Tc; ``core.contact.SpringContact``) switches on. The damper is the seed's lubrication
 coefficient frozen at the cut-off, ``c_d = lambda = (6/sqrt 2) pi mu eta^(-3/2)`` (eq.
 damp_oscill), for mu and eta of the seed's range (the experiments' apparent roughness
-``eta ~ 1e-3``, mu = 2-10 mPa s), so that ``-V_r/V_c`` spans 0.4-0.85.
+``eta ~ 1e-3``, mu = 2-10 mPa s), so that ``-V_r/V_c`` spans about 0.4-0.8 (quick tier;
+the full tier widens the range).
 
 The body is driven exactly as the DNS driver (``core.simulation.Simulation.step``) drives
 it, with the damper in place of the fluid: per step of size dt, (1) a prediction
@@ -35,9 +36,11 @@ force constant over a step (closed-form free flight and oscillator, events locat
 the step), so the only error is that of holding the damper force constant over a step:
 this is shown by the dry contact (``c_d = 0``: ``V_r = -V_c`` and ``t_c = alpha T_H`` to
 round-off, metric ``dry_max_rel_error <= 1e-12``) and by a contact under a constant force
-(exact to round-off, ``const_force_max_rel_error``). An explicit coupling (``F = -c_d
-V^n``, no predictor) is run alongside to show what the predictor-corrector buys (first
-order).
+(``const_force_max_rel_error <= 1e-12``), over random (V_c, alpha, E, N_c), measured with
+the contact threshold at the origin; with the wall at y = 0 (the DNS's coordinates) the
+positions' own round-off ``eps (1 + eta) R/(V_c tau)`` adds up to ~1e-11, reported. An
+explicit coupling (``F = -c_d V^n``, no predictor) is run alongside to show what the
+predictor-corrector buys (first order).
 """
 
 from __future__ import annotations
@@ -69,8 +72,10 @@ PARAMS = {
 
 def make_body(eta: float = SCENE["eta"], alpha: float = SCENE["alpha"],
               youngs_modulus: float = SCENE["youngs_modulus"],
-              radius: float = SCENE["radius"], rho_p: float = SCENE["rho_p"]) -> RigidDisc:
-    contact = SpringContact(eta=eta, alpha=alpha, youngs_modulus=youngs_modulus)
+              radius: float = SCENE["radius"], rho_p: float = SCENE["rho_p"],
+              wall_y: float = 0.0) -> RigidDisc:
+    contact = SpringContact(eta=eta, alpha=alpha, youngs_modulus=youngs_modulus,
+                            wall_y=wall_y)
     return RigidDisc(radius=radius, density=rho_p, rho_f=SCENE["rho_f"], gravity=0.0,
                      motion="free", dofs=("y",), contact=contact)
 
@@ -137,66 +142,105 @@ def run_one(body: RigidDisc, c_d: float, n_c: int, start_fraction: float,
     }
 
 
-def dry_and_constant_force(ctx, body: RigidDisc, p) -> None:
-    """The integrator alone: dry contact and constant-force contact, exact to round-off."""
-    rng = np.random.default_rng(20240611)
-    worst_dry, worst_const, worst_energy = 0.0, 0.0, 0.0
-    rows = []
+def _exactness_sample(v_c, alpha, E, n_c, wall_y):
+    """One dry and one constant-force contact; relative errors vs their closed forms."""
+    b = make_body(alpha=alpha, youngs_modulus=E, wall_y=wall_y)
+    m = b.mass
+    tau = b.contact.duration(m, b.radius, v_c)
+    x0 = 0.37 * v_c * tau / n_c  # onset inside the first step
+    num = drive(b, 0.0, v_c, x0, tau / n_c)
+    dry = {"t_c": num["t_c"], "tau": tau, "vr_vc": num["vr_vc"],
+           "e_t": abs(num["t_c"] / tau - 1.0), "e_v": abs(num["vr_vc"] + 1.0),
+           "e_on": abs(num["t_on"] - x0 / v_c) / tau,
+           "e_energy": abs((num["v_r"] / v_c) ** 2 - 1.0)}
+    # constant external force f (pushing toward the wall, a fraction of k x_max):
+    # m x'' + k x = f with x(0) = 0, x'(0) = -V_c: exact end time and speed
+    k = b.contact.stiffness_and_damping(m, b.radius, v_c)[0]
+    w = math.sqrt(k / m)
+    f = -0.3 * k * v_c / w
+    d_eq = f / k
+    # x = d_eq (1 - cos wt) - (V_c/w) sin wt; next zero at t = (2 pi - 2 phi)/w,
+    # tan(phi) = -V_c/(w d_eq) (the contact lasts longer than pi/w under a push)
+    phi = math.atan2(v_c, -w * d_eq)
+    t_end = (2.0 * math.pi - 2.0 * phi) / w
+    s = BodyState(t=0.0, x=0.0, y=b.contact.threshold(b.radius), theta=0.0, u=0.0,
+                  v=-v_c, omega=0.0)
+    b.events.clear()
+    dtc = t_end / n_c
+    for _ in range(10 * n_c):
+        s = b.advance(s, dtc, np.array([0.0, f, 0.0]))
+        if any(e.kind == "end" for e in b.events):
+            break
+    on = next(e for e in b.events if e.kind == "onset")
+    en = next(e for e in b.events if e.kind == "end")
+    const = {"t_c": en.t - on.t, "tau": t_end, "vr_vc": en.v / on.v,
+             "e_t": abs((en.t - on.t) / t_end - 1.0),
+             "e_v": abs(en.v / v_c - 1.0)}  # the spring returns the speed at x = 0
+    # round-off scale of positions stored as coordinates: eps |y_threshold| / (V_c tau)
+    coord = np.finfo(float).eps * abs(b.contact.threshold(b.radius)) / (v_c * tau)
+    return dry, const, coord
+
+
+def dry_and_constant_force(ctx, p) -> None:
+    """The integrator alone: dry contact and constant-force contact, exact to round-off.
+
+    Run twice: with the contact threshold at the origin (``wall_y = -(1 + eta) R``), which
+    measures the integrator's own round-off, and with the wall at y = 0 as in the DNS,
+    where positions near ``(1 + eta) R`` carry an absolute round-off ``eps R``, i.e. a
+    relative error ``eps R/(V_c tau)`` in the event times and, through the overlap, in
+    ``V_r`` (up to ~1e-11 for slow, stiff contacts).
+    """
     n = int(p["hypothesis_like_samples"])
-    for i in range(n):
-        v_c = float(rng.uniform(0.01, 2.0)) if i else SCENE["v_c"]
-        alpha = float(rng.uniform(0.5, 10.0)) if i else SCENE["alpha"]
-        E = float(10 ** rng.uniform(8, 11)) if i else SCENE["youngs_modulus"]
-        n_c = int(rng.integers(2, 200)) if i else p["n_c_default"]
-        b = make_body(alpha=alpha, youngs_modulus=E)
-        m = b.mass
-        tau = b.contact.duration(m, b.radius, v_c)
-        x0 = 0.37 * v_c * tau / n_c  # onset inside the first step
-        num = drive(b, 0.0, v_c, x0, tau / n_c)
-        e_t = abs(num["t_c"] / tau - 1.0)
-        e_v = abs(num["vr_vc"] + 1.0)
-        e_on = abs(num["t_on"] - x0 / v_c) / tau
-        worst_dry = max(worst_dry, e_t, e_v, e_on)
-        worst_energy = max(worst_energy, abs((num["v_r"] / v_c) ** 2 - 1.0))
-        if i < 6:
-            rows.append(["dry", v_c, alpha, E, n_c, num["t_c"], tau, e_t, num["vr_vc"], e_v])
-        # constant external force f (pushing toward the wall, a fraction of k x_max):
-        # m x'' + k x = f with x(0) = 0, x'(0) = -V_c: exact end time and speed
-        k = b.contact.stiffness_and_damping(m, b.radius, v_c)[0]
-        w = math.sqrt(k / m)
-        f = -0.3 * k * v_c / w
-        d_eq = f / k
-        # x = d_eq (1 - cos wt) - (V_c/w) sin wt; next zero at t = (2 pi - 2 phi)/w,
-        # tan(phi) = -V_c/(w d_eq) (the contact lasts longer than pi/w under a push)
-        phi = math.atan2(v_c, -w * d_eq)
-        t_end = (2.0 * math.pi - 2.0 * phi) / w
-        s = BodyState(t=0.0, x=0.0, y=b.contact.threshold(b.radius), theta=0.0, u=0.0,
-                      v=-v_c, omega=0.0)
-        b.events.clear()
-        dtc = t_end / n_c
-        for _ in range(10 * n_c):
-            s = b.advance(s, dtc, np.array([0.0, f, 0.0]))
-            if any(e.kind == "end" for e in b.events):
-                break
-        on = next(e for e in b.events if e.kind == "onset")
-        en = next(e for e in b.events if e.kind == "end")
-        e_ct = abs((en.t - on.t) / t_end - 1.0)
-        e_cv = abs(en.v / v_c - 1.0)  # energy: the spring returns the speed at x = 0
-        worst_const = max(worst_const, e_ct, e_cv)
-        if i < 3:
-            rows.append(["const force", v_c, alpha, E, n_c, en.t - on.t, t_end, e_ct,
-                         en.v / on.v, e_cv])
-    ctx.metric("dry_max_rel_error", worst_dry)
-    ctx.metric("dry_max_rel_energy_error", worst_energy)
-    ctx.metric("const_force_max_rel_error", worst_const)
-    ctx.check("dry_max_rel_error", worst_dry, "<=", 1e-12)
-    ctx.check("const_force_max_rel_error", worst_const, "<=", 1e-12)
+    R, eta = SCENE["radius"], SCENE["eta"]
+    eps = np.finfo(float).eps
+    out = {}
+    rows = []
+    for label, wall_y in (("threshold at y = 0", -(1.0 + eta) * R), ("wall at y = 0", 0.0)):
+        rng = np.random.default_rng(20240611)
+        w_dry = w_const = w_energy = w_norm = 0.0
+        for i in range(n):
+            v_c = float(rng.uniform(0.01, 2.0)) if i else SCENE["v_c"]
+            alpha = float(rng.uniform(0.5, 10.0)) if i else SCENE["alpha"]
+            E = float(10 ** rng.uniform(8, 11)) if i else SCENE["youngs_modulus"]
+            n_c = int(rng.integers(2, 200)) if i else p["n_c_default"]
+            dry, const, coord = _exactness_sample(v_c, alpha, E, n_c, wall_y)
+            e_dry = max(dry["e_t"], dry["e_v"], dry["e_on"])
+            e_const = max(const["e_t"], const["e_v"])
+            w_dry, w_const = max(w_dry, e_dry), max(w_const, e_const)
+            w_energy = max(w_energy, dry["e_energy"])
+            w_norm = max(w_norm, max(e_dry, e_const) / (eps * n_c + coord))
+            if i < 3:
+                for kind, d in (("dry", dry), ("const force", const)):
+                    rows.append([label, kind, v_c, alpha, E, n_c, d["t_c"], d["tau"],
+                                 d["e_t"], d["vr_vc"], d["e_v"]])
+        out[label] = (w_dry, w_const, w_energy, w_norm)
+    w_dry, w_const, w_energy, _ = out["threshold at y = 0"]
+    ctx.metric("dry_max_rel_error", w_dry)
+    ctx.metric("dry_max_rel_energy_error", w_energy)
+    ctx.metric("const_force_max_rel_error", w_const)
+    # a step adds a few eps of round-off; at most 200 steps: 1e-12 = 200 x 20 eps
+    ctx.check("dry_max_rel_error", w_dry, "<=", 1e-12)
+    ctx.check("const_force_max_rel_error", w_const, "<=", 1e-12)
+    c_dry, c_const, _, c_norm = out["wall at y = 0"]
+    ctx.metric("dry_max_rel_error_wall_coordinates", c_dry)
+    ctx.metric("const_force_max_rel_error_wall_coordinates", c_const)
+    ctx.metric("max_error_over_roundoff_scale_wall_coordinates", c_norm)
     ctx.table("T-CONT-2", f"The contact integrator alone ({n} random (V_c, alpha, E, N_c) in "
-              "[0.01, 2] m/s x [0.5, 10] x [1e8, 1e11] Pa x [2, 200], first rows shown): dry "
-              "contact (duration alpha T_H, V_r = -V_c, onset time x0/V_c) and contact under "
-              "a constant force f = -0.3 k V_c/omega (exact end time (2 pi - 2 phi)/omega)",
-              ["kind", "V_c [m/s]", "alpha", "E [Pa]", "N_c", "t_c [s]", "exact [s]",
-               "rel error t_c", "V_r/V_c", "rel error V_r/V_c"], rows)
+              "[0.01, 2] m/s x [0.5, 10] x [1e8, 1e11] Pa x [2, 200], first rows shown), "
+              "with the contact threshold at the origin and with the wall at y = 0 (the "
+              "DNS's coordinates): dry contact (duration alpha T_H, V_r = -V_c, onset time "
+              "x0/V_c) and contact under a constant force f = -0.3 k V_c/omega (exact end "
+              "time (2 pi - 2 phi)/omega)",
+              ["coordinates", "kind", "V_c [m/s]", "alpha", "E [Pa]", "N_c", "t_c [s]",
+               "exact [s]", "rel error t_c", "V_r/V_c", "rel error V_r/V_c"], rows)
+    ctx.note(
+        f"Exactness of the contact integrator over {n} random contacts: dry "
+        f"{w_dry:.2g}, constant force {w_const:.2g} (kinetic energy returned to "
+        f"{w_energy:.2g}) with the threshold at the origin; {c_dry:.2g} and {c_const:.2g} "
+        "with the wall at y = 0, where a position near (1 + eta) R is only known to "
+        "eps R: the errors there are at most "
+        f"{c_norm:.3g} times eps (N_c + (1 + eta) R/(V_c tau)), i.e. round-off of the "
+        "coordinates, not of the integrator.")
 
 
 @register(
@@ -212,7 +256,10 @@ def dry_and_constant_force(ctx, body: RigidDisc, p) -> None:
     tolerances={"rel_error_vr_vc": (0.01, 1e-12), "rel_error_contact_time": (0.01, 1e-12),
                 "observed_order": (0.01, 0.0), "dry_max_rel_error": (1.0, 1e-12),
                 "dry_max_rel_energy_error": (1.0, 1e-12),
-                "const_force_max_rel_error": (1.0, 1e-12)},
+                "const_force_max_rel_error": (1.0, 1e-12),
+                "dry_max_rel_error_wall_coordinates": (1.0, 1e-11),
+                "const_force_max_rel_error_wall_coordinates": (1.0, 1e-11),
+                "max_error_over_roundoff_scale_wall_coordinates": (1.0, 100.0)},
 )
 def run(ctx):
     import matplotlib
@@ -280,7 +327,7 @@ def run(ctx):
                            "V_r/V_c", "rel error", "tau exact [s]", "t_c [s]",
                            "rel error t_c"], drows, float_format="{:.6g}")
 
-    dry_and_constant_force(ctx, body, p)
+    dry_and_constant_force(ctx, p)
 
     # --- figure -----------------------------------------------------------------------
     import matplotlib.pyplot as plt
@@ -314,4 +361,9 @@ def run(ctx):
         f" (order {fit_ex.slope:.3f}). The contact part itself is exact: dry contacts and "
         f"constant-force contacts are reproduced to {ctx.metrics['dry_max_rel_error']:.2g} "
         f"and {ctx.metrics['const_force_max_rel_error']:.2g}, so every error above is that of "
-        "holding the damper force constant over a step (the fluid coupling's analogue).")
+        "holding the damper force constant over a step (the fluid coupling's analogue). "
+        "That error grows with the damping: at N_c = "
+        f"{p['n_c_default']} it is " + ", ".join(f"{max(r[6], r[9]):.2g} at c tau/2m = "
+                                                  f"{r[3]:.3g}" for r in drows)
+        + " (T-CONT-3): a strongly damped contact (small -V_r/V_c) needs more steps per "
+        "contact than N_c = 40 for 1e-3.")

@@ -25,10 +25,10 @@ about 1.4e-5, a thousand times below the 2 % target. At Re = 1e-3 the body moves
 
 Grids (``ibm_setups.channel_bands``): uniform cells ``D/cpd`` across the half channel and
 over ``1.5 l`` around the body, stretched at 1.1 to the closed ends. The volume-fraction
-IBM is first order (its effective surface lies ~0.3 cells inside the true one), and the
-drag's sensitivity to the radius grows with k (``d ln lambda/d ln k`` = 0.69, 1.14, 1.67
-at k = 0.1, 0.2, 0.3), so the finest grid is 40 cells per diameter at k = 0.1, 0.2 and
-80 at k = 0.3 (quick tier); the full tier adds a level.
+IBM is first order (its effective surface lies a fraction of a cell inside the true one,
+T-FAX-2), and the drag's sensitivity to the radius grows with k (``d ln lambda/d ln k``
+= 0.69, 1.15, 1.71 at k = 0.1, 0.2, 0.3), so the finest grid is 40 cells per diameter
+at k = 0.1, 0.2 and 80 at k = 0.3 (quick tier); the full tier adds a level.
 
 Reference. Faxen's series for a cylinder centred between two plane walls (VERIFICATION.md;
 accurate to ~1e-4 for k <= 0.3): ``F = mu U lambda(k)``, ``lambda = 4 pi/(ln(1/k) - 0.9157
@@ -159,6 +159,13 @@ def _run(ctx):
     # --- GCI / Richardson per k -----------------------------------------------------------
     grows = []
     for k, rs in runs.items():
+        # the finest run's error as a shift of the effective radius, in cells:
+        # lambda_num/lambda = V_Faxen/V = (a'/a)^s near k, s = d ln lambda / d ln k
+        s_k = (math.log(faxen_lambda(k * 1.001)) - math.log(faxen_lambda(k / 1.001))) / (
+            2.0 * math.log(1.001))
+        ratio_a = (1.0 / (1.0 + rs[-1]["err"])) ** (1.0 / s_k)
+        shift_cells = (1.0 - ratio_a) * rs[-1]["cpd"] / 2.0
+        ctx.metric(f"effective_radius_shift_cells_k{k:g}", shift_cells)
         hs = [2.0 / r["cpd"] for r in rs[-3:]]
         vs = [r["v"] for r in rs[-3:]]
         g = gci(vs, h=hs)
@@ -169,15 +176,15 @@ def _run(ctx):
         ctx.metric(f"gci_fine_k{k:g}", g.gci_fine)
         grows.append([k, ", ".join(str(r["cpd"]) for r in rs[-3:]), g.p, fit.slope,
                       g.convergence, g.phi_ext21, vt, g.phi_ext21 / vt - 1.0, g.gci_fine,
-                      g.gci_coarse, g.asymptotic_ratio])
+                      g.gci_coarse, g.asymptotic_ratio, s_k, shift_cells])
     ctx.metric("observed_order", min(r[2] for r in grows))
     ctx.table("T-FAX-2", "Grid convergence of the free-body V_t (Celik et al. 2008, three "
               "finest grids): observed order p, Richardson-extrapolated V_t and its error vs "
-              "Faxen, GCI of the finest grid", ["k", "cells/D", "p (GCI)",
-                                               "slope of |error|", "convergence",
-                                               "V_t extrapolated", "V_t Faxen",
-                                               "extrapolated rel error", "GCI fine",
-                                               "GCI coarse", "asymptotic ratio"], grows,
+              "Faxen, GCI of the finest grid; the finest grid's error read as an inward shift "
+              "of the effective radius (s = d ln lambda/d ln k)",
+              ["k", "cells/D", "p (GCI)", "slope of |error|", "convergence",
+               "V_t extrapolated", "V_t Faxen", "extrapolated rel error", "GCI fine",
+               "GCI coarse", "asymptotic ratio", "s", "radius shift [cells]"], grows,
               float_format="{:.6g}")
 
     # --- coupling check and dt dependence of the IBM's steady drag -----------------------
@@ -274,9 +281,12 @@ def _run(ctx):
         "Finest grids: V_t errors " + ", ".join(
             f"{r['err']:+.3g} (k = {k:g}, {r['cpd']} cells/D)" for k, r in finest.items())
         + f"; the largest at k = {worst_k:g}. The error is positive (the body settles too "
-        "fast: the first-order IBM's effective surface lies inside the true one, and the drag "
-        "is the more sensitive to the radius the more confined the body) and halves with the "
-        "cell size; Richardson extrapolation from the finest three grids gives "
+        "fast: the first-order IBM's effective surface lies inside the true one, by "
+        + ", ".join(f"{ctx.metrics[f'effective_radius_shift_cells_k{k:g}']:.3g}"
+                    for k in runs)
+        + " cells at k = " + ", ".join(f"{k:g}" for k in runs)
+        + ", and the drag is the more sensitive to the radius the more confined the body) and "
+        "halves with the cell size; Richardson extrapolation from the finest three grids gives "
         + ", ".join(f"{ctx.metrics[f'richardson_vt_rel_error_k{k:g}']:+.2g} (k = {k:g})"
                     for k in runs) + f". Measured Re <= {max_re:.3g}.")
     ctx.note(
@@ -286,8 +296,9 @@ def _run(ctx):
                                   for cpd, (lo, hi) in spread.items())
         + f" over dt in [{min(ds['dt']):g}, {max(ds['dt']):g}] R^2/nu. At the fixed point "
         "(du = 0, phi_projection = 0) the forcing row reads (1 - phi)(nu L u - G p) = phi "
-        "(1/dt + theta nu |K_ii|)(u - U), K_ii the diagonal of the Laplacian: the 1/dt term pins every partly covered node to the "
-        "body velocity when nu dt/h^2 << 1 (effective body larger, drag larger) and fades "
+        "(1/dt + theta nu |K_ii|)(u - U), K_ii the diagonal of the Laplacian: the 1/dt "
+        "term pins every partly covered node to the body velocity when nu dt/h^2 << 1 "
+        "(effective body larger, drag larger) and fades "
         "when nu dt/h^2 >> 1 (effective surface inside). core/ibm.py's 'independent of dt at "
         "steady state' holds only in the latter limit; the runs here have nu dt/h^2 >= "
         f"{min(r['nu_dt_h2'] for rs in runs.values() for r in rs):.3g}.")

@@ -28,7 +28,8 @@ Reference. Jeffrey & Onishi (Q. J. Mech. Appl. Math. 34, 1981), exact bipolar-co
 solution: ``F/(mu V) = 4 pi/(alpha - tanh alpha)``, ``cosh alpha = d/a``; small gap
 ``3 sqrt 2 pi (a/h)^(3/2) [1 + 21/20 h/a + ...]`` (VERIFICATION.md).
 
-Check. For d/a in {5, 2, 1.5, 1.1, 1.05, 1.02} on three (quick) or four (full) grids:
+Check. For d/a in {5, 2, 1.5, 1.1, 1.05, 1.02} on three (quick) or four (full; three for
+d/a <= 1.05, whose fourth-grid GMRES solves take tens of minutes here) grids:
 ``max_rel_error`` (d/a >= 1.1, finest grid) <= 0.03, ``max_rel_error_small_gap`` (d/a in
 {1.05, 1.02}, finest grid) <= 0.05, the error of every d/a falls with each refinement, and
 ``box_sensitivity`` (relative change of F when L doubles, at d/a = 5, the most
@@ -293,6 +294,9 @@ def _run(ctx):
 
     # --- notes ----------------------------------------------------------------------------
     worst_d = max(big, key=lambda d: abs(errs[d][-1]))
+    flips = [d for d in p["d_over_a"] if any(a * b < 0 for a, b in zip(errs[d][:-1],
+                                                                         errs[d][1:],
+                                                                         strict=True))]
     ctx.note(
         f"Finest grid: max |error| {max_err:.3g} over d/a >= 1.1 (at d/a = {worst_d:g}), "
         f"{max_small_err:.3g} at d/a in {{1.05, 1.02}}. For d/a >= 1.5 the error is negative "
@@ -301,7 +305,9 @@ def _run(ctx):
         "force is dominated by the film, resolved by the gap cells, and the errors are "
         "smaller but fall faster than first order on these grids (not asymptotic: "
         "contributions of opposite sign from the neck cells, wide along x, and the wall "
-        "cells partly cancel). Observed order of the max-norm error over all d/a: "
+        "cells partly cancel; T-JO-2). The error changes sign along the refinement at "
+        + (f"d/a = {', '.join(f'{d:g}' for d in flips)}" if flips else "no d/a")
+        + ". Observed order of the max-norm error over all d/a: "
         f"{fit.slope:.3f} (grids {list(range(n_common))}).")
     ctx.note(
         f"Box: at d/a = {dm:g}, F changes by {sens:.2g} from L = {L1:g} a to {L2:g} a; from "

@@ -168,8 +168,8 @@ def run(ctx):
             disagree.append((tag, eta, s))
         ctx.check_true(f"st_c_{tag}_bracketed", s.bracket.closed and s.bracket.consistent,
                        f"eta = {eta:g}: the rigid runs bracket the rebound threshold "
-                       f"(no rebound at St = {s.bracket.lo:.4g}, rebound at "
-                       f"St = {s.bracket.hi:.4g}, none inverted)")
+                       f"(no rebound, or e < {RS.E_MIN_REBOUND:g}, at St = {s.bracket.lo:.4g}; "
+                       f"rebound at St = {s.bracket.hi:.4g}; none inverted)")
     if disagree:
         _disagreement(ctx, p, disagree)
 
@@ -231,6 +231,21 @@ def run(ctx):
                    f"e rises with St on each of the {len(mono)} curves (largest drop "
                    f"{worst_mono:.3g} <= {MONO_TOL:g}) and stays in [0, 1) (max "
                    f"{max(e_all) if e_all else math.nan:.4g})")
+
+    # Fig. 8b quantitatively: the damped oscillator with the measured contact time
+    osc = [(RS.oscillator_vr_vc(r.mu, r.eta, r.t_c, r.mstar) - r.minus_Vr_over_Vc, r)
+           for r in ok if r.rebounded and math.isfinite(r.minus_Vr_over_Vc)]
+    osc = [(d, r) for d, r in osc if math.isfinite(d)]
+    if osc:
+        d_max, r_max = max(osc, key=lambda t: abs(t[0]))
+        ctx.metric("max_dev_vr_vc_oscillator", abs(d_max))
+        ctx.metric("mean_model_minus_dns_vr_vc", float(np.mean([d for d, _ in osc])))
+        ctx.note(
+            f"-V_r/V_c against the damped oscillator exp(-lambda t_c/2m*) with each run's "
+            f"measured t_c ({len(osc)} rebounds): the model minus the DNS is "
+            f"{np.mean([d for d, _ in osc]):+.3g} on average, at most {d_max:+.3g} (eta = "
+            f"{r_max.eta:g}, alpha = {r_max.alpha:g}, St = {r_max.St:.4g}); the model "
+            "overestimates -V_r/V_c, as the seed finds for its own runs (Fig. 8b).")
 
     if bad:
         ctx.note(f"{len(bad)} run(s) did not finish with a rebound or a settling and are left "
@@ -306,12 +321,13 @@ def _explain_e_rb(ctx, ok, est, worst, wr):
 def _notes(ctx, ok, est, cost, p):
     for eta, s in est.items():
         ctx.note(
-            f"eta = {eta:g}: the rigid runs rebound from St = {s.bracket.hi:.4g} and settle "
-            f"at St = {s.bracket.lo:.4g}; the e_RB fit over {s.e_fit.n} rebounds gives St_c = "
+            f"eta = {eta:g}: the rigid runs rebound from St = {s.bracket.hi:.4g} on and do "
+            f"not (or at less than {RS.E_MIN_REBOUND:g} V_t) at St = {s.bracket.lo:.4g}; the "
+            f"e_RB fit over {s.e_fit.n} rebounds gives St_c = "
             f"{s.e_fit.st_c:.4g} (stderr {s.e_fit.stderr:.2g}, rms residual "
             f"{s.e_fit.rms:.3g}), the V_c/V_t fit {s.vc_fit.st_c:.4g}; the seed's model "
-            f"{s.model:.4g} ({RS.rel_dev(s.best, s.model):+.1%} off, signed "
-            f"{(s.best - s.model) / s.model:+.1%}), the ODE's threshold from zeta0 = R "
+            f"{s.model:.4g} (the e fit is {(s.best - s.model) / s.model:+.1%} off it), the "
+            "ODE's threshold from zeta0 = R "
             f"{s.finite_gap_threshold:.4g}. The e fit sits above the V_c fit because the "
             "spring contact also dissipates (-V_r/V_c < 1).")
     ctx.note(f"Cost: {cost['n']} runs ({cost['n_ran']} ran now, the others cached), "

@@ -4,6 +4,10 @@
   (negative) velocity before the cylinder starts to decelerate" (seed) - both are the most
   negative velocity before contact onset (or before the end, without contact).
 - ``V_c``, ``V_r``: velocities at contact onset and end (events located inside a step).
+- ``V_gap_1R``, ``V_gap_0p1R``: the velocity where the gap first closes to ``R`` and to
+  ``0.1 R`` before contact onset (linear in the gap between samples; nan if never reached):
+  they split the approach's loss into an outer part and a thin-film part, which the
+  lubrication theory predicts on its own.
 - ``e = -V_r / V_t``; ``t_c``: contact duration; ``Re = rho_f D |V_t| / mu``,
   ``St = rho* D |V_t| / (9 mu)`` with ``rho* = rho_p + C_M rho_f`` (``C_M = 1``).
 """
@@ -18,6 +22,21 @@ import numpy as np
 # a plateau: the velocity stays within this fraction of V_t over PLATEAU_SPAN D/V_t
 PLATEAU_TOL = 0.01
 PLATEAU_SPAN = 2.0
+# gaps (in R) at which the approach velocity is recorded
+APPROACH_GAPS = {"V_gap_1R": 1.0, "V_gap_0p1R": 0.1}
+
+
+def velocity_at_gap(gap: np.ndarray, v: np.ndarray, level: float) -> float:
+    """The velocity where ``gap`` first falls to ``level``, linear between samples."""
+    below = np.flatnonzero(gap <= level)
+    if below.size == 0:
+        return math.nan
+    k = int(below[0])
+    if k == 0:
+        return float(v[0])
+    g0, g1 = gap[k - 1], gap[k]
+    w = (g0 - level) / (g0 - g1) if g0 != g1 else 1.0
+    return float(v[k - 1] + w * (v[k] - v[k - 1]))
 
 
 def derived_results(series: dict[str, np.ndarray], events: list, *, radius: float,
@@ -59,6 +78,8 @@ def derived_results(series: dict[str, np.ndarray], events: list, *, radius: floa
         out["tc_Vt_over_D"] = (out["t_c"] * abs(vt) / (2.0 * radius)
                                if end is not None and math.isfinite(vt) else math.nan)
     gap = series["gap"]
+    for key, level in APPROACH_GAPS.items():
+        out[key] = velocity_at_gap(gap[before], v[before], level * radius)
     out["min_gap"] = float(np.min(gap)) if gap.size else math.nan
     out["min_gap_over_R"] = out["min_gap"] / radius
     return out

@@ -230,3 +230,20 @@ def test_run_curves_adds_bracketing_runs(monkeypatch):
     assert est.bracket.closed and est.bracket.lo < 10.0 < est.bracket.hi
     assert calls[0] == 4 and len(calls) == 2  # one extra round was enough (11.92 * 0.6)
     assert RS.estimate_stc(runs, 0.01).bracket.closed  # needed nothing added
+
+
+def test_film_loss_is_the_integral_of_the_lubrication_force():
+    # m* dV = -lambda(zeta) dzeta with lambda = (6/sqrt 2) pi mu (R/zeta)^(3/2): integrate
+    # from 0.1 R to eta R in dimensional units and compare with the closed form in St
+    import math
+
+    from scipy.integrate import quad
+
+    from core import models as M
+    from verification.cases.rebound_st_sweep import film_loss_lubrication
+
+    R, mu, rho_p, rho_f, v_t, eta = 1e-3, 2e-3, 8000.0, 1000.0, 0.4, 0.01
+    m_star = (rho_p + rho_f) * math.pi * R**2
+    dv, _ = quad(lambda z: 6 / math.sqrt(2) * math.pi * mu * (R / z) ** 1.5, eta * R, 0.1 * R)
+    St = float(M.stokes_number(rho_p, rho_f, 2 * R, v_t, mu))
+    assert math.isclose(dv / m_star / v_t, film_loss_lubrication(St, eta), rel_tol=1e-9)

@@ -142,6 +142,8 @@ class Run:
     cpu_time_s: float
     origin: str
     mstar: float = math.nan  # (rho_p + rho_f) pi R^2 of the scene
+    V_gap_1R: float = math.nan  # velocity where the gap first closes to R (signed)
+    V_gap_0p1R: float = math.nan  # ... and to 0.1 R: the start of the thin film
 
     @property
     def ok(self) -> bool:
@@ -176,7 +178,8 @@ def make_run(scene: Any, res: Mapping[str, Any], info: Mapping[str, Any]) -> Run
         cells=int((res.get("grid") or {}).get("n_cells") or 0),
         wall_time_s=_f(info.get("wall_time_s")), cpu_time_s=_f(info.get("cpu_time_s")),
         origin=str(info.get("origin", "?")),
-        mstar=m_star(scene.body.density, scene.fluid.density, scene.body.radius))
+        mstar=m_star(scene.body.density, scene.fluid.density, scene.body.radius),
+        V_gap_1R=_f(res.get("V_gap_1R")), V_gap_0p1R=_f(res.get("V_gap_0p1R")))
 
 
 def runs_of(scenes: Sequence[Any], ctx: Any = None, desc: str = "rebound") -> list[Run]:

@@ -43,7 +43,16 @@ Checks.
   ran (tolerance 0.01), e rises with St on every curve (largest drop <= 0.02) and stays
   in [0, 1), and every eta's rigid runs bracket the rebound threshold.
 
-Tables: T-REB-1 (every run), T-REB-2 (St_c estimates vs the seed's model). Figures:
+Diagnosis of ``e - e_RB`` (reported, not criteria): T-REB-3 splits each rigid approach's
+velocity loss at the film entry (gap 0.1 R, ``V_gap_0p1R`` of ``core.diagnostics``): the
+film part against the lubrication force alone, ``(8/(3 sqrt 2))(eta^-1/2 - 0.1^-1/2)/St``,
+and the outer part, which the seed's model neglects; ``max_dev_e_rb_rigid_st_le_100`` is
+the deviation within the seed's stated regime of interest (St 10 to 100); in the quick
+tier one rigid point at St ~ 500 is re-run on the seed's grid (``high_st_check``) to show
+whether the quick grid's deviation there is a resolution artefact.
+
+Tables: T-REB-1 (every run), T-REB-2 (St_c estimates vs the seed's model), T-REB-3
+(approach loss split). Figures:
 ``reb_vc_vt`` (Fig. 8a), ``reb_vr_vc`` (Fig. 8b), ``reb_e_eta`` (Fig. 9a), ``reb_e_alpha``
 (Fig. 9b), ``reb_contact_time`` (Fig. 10b).
 
@@ -79,6 +88,9 @@ PARAMS = {
             {"eta": 0.01, "alpha": 10.0, "ratios": [2.5, 6.0]},
         ],
         "grid_tier": "quick",
+        # one rigid point at high St on the seed's grid: is the quick grid's e - e_RB there
+        # a resolution artefact? (the full tier's sweep is on that grid already)
+        "high_st_check": {"base": "full", "eta": 0.01, "alpha": 1.0, "ratio": 26.5},
     },
     "full": {
         "base": "full",
@@ -101,6 +113,8 @@ STC_TOL = 0.15
 E_RB_TOL = 0.05
 ORDER_TOL = 0.01
 MONO_TOL = 0.02
+SEED_ST_MAX = 100.0  # the seed's "regime of interest (Stokes number ranging between 10 and 100)"
+FILM_GAP = 0.1  # the thin film: gaps below 0.1 R (diagnostics' V_gap_0p1R)
 
 
 @register("rebound-st-sweep",
@@ -194,6 +208,11 @@ def run(ctx):
     else:
         ctx.metric("max_dev_e_rb_rigid", math.nan)
         ctx.check("max_dev_e_rb_rigid", math.nan, "<=", E_RB_TOL)
+    in_range = [d for d, r in devs_seed if r.St <= SEED_ST_MAX]
+    ctx.metric("max_dev_e_rb_rigid_st_le_100", max(in_range) if in_range else math.nan)
+    _approach_split(ctx, ok, est)
+    if p.get("high_st_check"):
+        _high_st_check(ctx, p["high_st_check"], est, ok)
 
     # ---- ordering by alpha and monotony in St
     worst_order, where = 0.0, None
@@ -316,6 +335,88 @@ def _explain_e_rb(ctx, ok, est, worst, wr):
             "tolerance at the St reached here." if d_app >= d_con else
             "The contact dominates: the alpha = 1 spring is not rigid; lubrication damps it "
             "during t_c."))
+
+
+def film_loss_lubrication(St: float, eta: float, zeta0: float = FILM_GAP) -> float:
+    """Velocity lost (in V_t) from gap ``zeta0 R`` to ``eta R`` under the seed's leading-order
+    lubrication force alone: integrating m* dV = -lambda(zeta) dzeta gives
+    ``(8/(3 sqrt 2)) (eta^-1/2 - zeta0^-1/2) / St`` (independent of the velocity)."""
+    return 8.0 / (3.0 * math.sqrt(2.0)) * (eta ** -0.5 - zeta0 ** -0.5) / St
+
+
+def _approach_split(ctx, ok, est):
+    """T-REB-3: where the approach loses its velocity: outside the film (V_t to 0.1 R) and
+    in it (0.1 R to eta R), the latter against the lubrication force alone."""
+    rows, ratios, outer = [], [], []
+    for r in sorted(ok, key=lambda r: (r.eta, r.alpha, r.St)):
+        if r.alpha > 1.0 or not r.rebounded or r.eta >= FILM_GAP or r.eta not in est:
+            continue
+        if not (math.isfinite(r.V_gap_0p1R) and math.isfinite(r.Vc_over_Vt)):
+            continue
+        v01 = r.V_gap_0p1R / r.V_t
+        film_dns, film_lub = v01 - r.Vc_over_Vt, film_loss_lubrication(r.St, r.eta)
+        ratios.append(film_dns / film_lub)
+        outer.append((1.0 - v01, r))
+        rows.append([r.eta, r.alpha, r.St, r.Vc_over_Vt, 1.0 - r.Vc_over_Vt,
+                     est[r.eta].model / r.St, 1.0 - v01, film_dns, film_lub,
+                     film_dns / film_lub])
+    if not rows:
+        ctx.note("T-REB-3 not written: no rigid rebound with a recorded film-entry velocity.")
+        return
+    ctx.table("T-REB-3", "Where the approach loses its velocity (alpha <= 1 rebounds): total "
+              "loss 1 - V_c/V_t against the seed's St_c/St; outer loss from V_t to the film "
+              f"entry (gap {FILM_GAP:g} R); film loss from there to contact against the "
+              "leading-order lubrication force alone, (8/(3 sqrt 2))(eta^-1/2 - 0.1^-1/2)/St",
+              ["eta", "alpha", "St", "V_c/V_t", "loss 1 - V_c/V_t", "model loss St_c/St",
+               f"outer loss (to {FILM_GAP:g} R)", "film loss DNS", "film loss lubrication",
+               "film DNS / lubrication"], rows)
+    ctx.metric("film_loss_ratio_min", min(ratios))
+    ctx.metric("film_loss_ratio_max", max(ratios))
+    o_max, r_o = max(outer, key=lambda t: t[0])
+    ctx.metric("outer_loss_max", o_max)
+    ctx.note(
+        f"T-REB-3: in the film (gap {FILM_GAP:g} R to eta R) the DNS loses {min(ratios):.3g} "
+        f"to {max(ratios):.3g} times the velocity the lubrication force alone removes "
+        f"({len(rows)} rigid rebounds); outside it, where the seed's model has almost nothing "
+        f"(its lubrication loss from R to {FILM_GAP:g} R is "
+        f"{film_loss_lubrication(1.0, FILM_GAP, zeta0=1.0):.2g}/St), the DNS loses up to "
+        f"{o_max:.3g} V_t (St = {r_o.St:.4g}). That outer loss is what e_RB misses at large "
+        "St. A film ratio near 1 at moderate St says the resolved film is the seed's "
+        "lubrication film; a ratio above 1 at large St, that inertia (the added mass of the "
+        "closing gap) acts in the film too.")
+
+
+def _high_st_check(ctx, hc, est, ok):
+    """One rigid high-St point on the seed's grid against the same point of the sweep."""
+    eta, alpha = float(hc["eta"]), float(hc["alpha"])
+    s = est.get(eta)
+    if s is None:
+        return
+    base = RS.base_scene(hc["base"])
+    scene = RS.st_scene(base, hc["ratio"] * s.model, eta, alpha)
+    (r,) = RS.runs_of([scene], ctx, desc="rebound-st-sweep, seed grid")
+    same = [q for q in ok if q.eta == eta and q.alpha == alpha
+            and q.target_st == RS._round_st(hc["ratio"] * s.model)]
+    if not r.ok or not r.rebounded:
+        ctx.note(f"High-St check on the seed's grid did not rebound: {r.status} {r.message}")
+        ctx.metric("e_rb_dev_high_st_seed_grid", math.nan)
+        return
+    dev = abs(r.e - float(M.e_RB(r.St, s.model)))
+    ctx.metric("e_rb_dev_high_st_seed_grid", dev)
+    ctx.metric("e_high_st_seed_grid", r.e)
+    ctx.metric("St_high_st_seed_grid", r.St)
+    q = same[0] if same else None
+    ctx.note(
+        f"High-St check on the seed's grid ({base.name}, {r.cells} cells, release from "
+        f"90 R; {r.cpu_time_s:.0f} s CPU): St = {r.St:.4g}, V_c/V_t = {r.Vc_over_Vt:.4g} "
+        f"(model {float(M.vc_over_vt(r.St, s.model)):.4g}), e = {r.e:.4g} against e_RB = "
+        f"{float(M.e_RB(r.St, s.model)):.4g}: |e - e_RB| = {dev:.3g}"
+        + (f", against {abs(q.e - float(M.e_RB(q.St, s.model))):.3g} on this sweep's grid "
+           f"(St = {q.St:.4g})" if q else "")
+        + ". " + ("The deviation does not shrink on the finer grid: it is not a resolution "
+                  "artefact of the quick grid." if q and dev >= 0.8 * abs(
+                      q.e - float(M.e_RB(q.St, s.model))) else
+                  "Compare the two: the quick grid's deviation is partly resolution."))
 
 
 def _notes(ctx, ok, est, cost, p):

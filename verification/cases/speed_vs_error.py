@@ -61,6 +61,11 @@ against wall time, log-log, one curve per method or fidelity) for three studies.
      (lubrication form, start at ``V_t`` from ``zeta = R``, frozen or followed lubrication
      during contact, no flow history), reported also against the finest DNS.
 
+4. Cost growth of one rebound (T-SVE-4): the least-squares exponent of the CPU time of the
+   DNS ladder's rebounds against the cells across ``eta R`` (and against the cell count),
+   with the local exponents between levels. The growth of the time per step with the cell
+   count is the benchmarks' (``nox -s bench -- --growth``).
+
 Timing. Cheap items (closed forms, ODE, Taylor-Green, steady Stokes) are timed in this
 process on one numba thread as the median of repetitions (closed forms: 2e4+ calls, ODE:
 up to 50 solves); each DNS is a single run in a one-worker process pool, timed by the sweep
@@ -126,7 +131,9 @@ PARAMS = {
 _TIME_TOL = {"rel": 3.0, "abs": 1e-3}
 _TOLERANCES: dict[str, Any] = {
     "tgv_order_per_time": (0.5, 0.05), "tgv_order_per_time_cfl": (0.5, 0.05),
-    "jo_order_per_time": (0.5, 0.05), "jo_best_wall_s": _TIME_TOL,
+    "jo_order_per_time": (0.5, 0.05),
+    "rebound_cpu_exponent_gap_cells": (0.5, 0.05), "rebound_cpu_exponent_cells": (0.5, 0.05),
+    "rebound_steps_exponent_gap_cells": (0.5, 0.05), "jo_best_wall_s": _TIME_TOL,
     "tgv_finest_wall_s_fixed": _TIME_TOL, "tgv_finest_wall_s_cfl": _TIME_TOL,
     "tgv_speedup_cfl_at_finest": _TIME_TOL, "jo_best_error_per_second": _TIME_TOL,
     "load_average_start": {"rel": 10.0, "abs": 10.0},
@@ -557,6 +564,8 @@ def _e_study(ctx, p):
                "|e - e_ref|", "error kind", "e - e_DNS,finest"], rows,
               float_format="{:.4g}")
 
+    _rebound_growth(ctx, ok)
+
     # ---- criteria
     n_points = len(ok) + len(mres)
     ctx.check("e_points", n_points, ">=", 3)
@@ -644,3 +653,43 @@ def _e_figure(ctx, ladder, dns, mres, e_ref, ref_name, g, ref_unc):
     ax2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=4)
     ax2.set_title("e against cost (open markers: models at the DNS's St)", fontsize=10)
     ctx.figure("speed_vs_error_e", fig)
+
+
+def _rebound_growth(ctx, ok):
+    """T-SVE-4: how the cost of one rebound grows with the near-wall resolution.
+
+    Fits ``CPU = C * n^p`` over the DNS ladder, with ``n`` the cells across ``eta R``
+    (the other directions are refined with it), and the same against the cell count and
+    the step count. CPU time, not wall time: the machine is shared.
+    """
+    lv = [x for x in ok if math.isfinite(x["cpu"]) and x["cpu"] > 0]
+    if len(lv) < 2:
+        ctx.note("T-SVE-4: fewer than two DNS levels with a CPU time; no growth fit.")
+        return
+    gap = np.array([x["gap"] for x in lv], float)
+    cells = np.array([x["cells"] for x in lv], float)
+    steps = np.array([_f(x["steps"]) for x in lv], float)
+    cpu = np.array([x["cpu"] for x in lv], float)
+
+    def slope(xs, ys):
+        return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
+
+    p_gap = ctx.metric("rebound_cpu_exponent_gap_cells", slope(gap, cpu))
+    p_cells = ctx.metric("rebound_cpu_exponent_cells", slope(cells, cpu))
+    p_steps = slope(gap, steps) if np.all(np.isfinite(steps)) else math.nan
+    ctx.metric("rebound_steps_exponent_gap_cells", p_steps)
+    rows = []
+    for i, x in enumerate(lv):
+        local = "-" if i == 0 else slope(gap[i - 1:i + 1], cpu[i - 1:i + 1])
+        rows.append([x["gap"], x["cells"], x["steps"], x["cpu"], x["wall"],
+                     x["cpu"] / x["steps"] * 1e3 if x["steps"] else "-", local])
+    rows.append(["fit", "-", "-", "-", "-", "-",
+                 f"CPU ~ gap_cells^{p_gap:.2f} ~ cells^{p_cells:.2f}"])
+    ctx.table("T-SVE-4", "Cost growth of one rebound with the near-wall resolution (DNS "
+              "ladder of T-SVE-3): least-squares exponent of CPU time against cells across "
+              "eta R, and the local exponent between consecutive levels",
+              ["cells across eta R", "cells", "steps", "CPU [s]", "wall [s]",
+               "CPU per step [ms]", "local exponent"], rows, float_format="{:.4g}")
+    ctx.note(f"T-SVE-4: one rebound costs CPU ~ (cells across eta R)^{p_gap:.2f} "
+             f"(~ cells^{p_cells:.2f}); the step count grows as ^{p_steps:.2f} (1 if the "
+             "body's motion across the finest cell alone set the time step).")

@@ -168,7 +168,12 @@ def test_laplacian_stencils_equal_sparse_operators(gr):
             sl, (ox, oy) = B.p_slices(), B.p_operators()
         L = sparse_2d(ox, oy)
         expect = (L @ q[sl].ravel()).reshape(q[sl].shape)
-        scale = np.max(np.abs(L).sum(axis=1)) * np.max(np.abs(q[sl]))
+        # round-off bound of the stencil as the kernel evaluates it: ghost values (up to
+        # max |q| of the padded array) times unfolded coefficients 1/(dc df); the folded
+        # sparse row sum can be much smaller (wall ghosts cancel part of the centre)
+        hx = min(np.min(dxc), np.min(dxf))
+        hy = min(np.min(dyc), np.min(dyf))
+        scale = np.max(np.abs(q)) * 2.0 * (1.0 / hx**2 + 1.0 / hy**2)
         np.testing.assert_allclose(lap[sl], expect, rtol=0, atol=1e2 * EPS * scale,
                                    err_msg=f"variable {var}")
 

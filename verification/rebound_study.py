@@ -112,6 +112,13 @@ def run_scenes(scenes: Sequence[Any], ctx: Any = None, desc: str = "rebound",
     return list(res), list(res.info)
 
 
+# cost metrics measure the machine and the cache, not the solver: the report's diff lists
+# them only when they move a lot (a count of runs made now depends on what was cached)
+COST_TOLERANCES = {"runs_n_ran": {"rel": 1e9, "abs": 1e9},
+                   **{f"runs_{k}": {"rel": 3.0, "abs": 1.0}
+                      for k in ("wall_sum", "cpu_sum", "cpu_mean", "cpu_max")}}
+
+
 # --------------------------------------------------------------------------- records
 
 @dataclass(frozen=True)

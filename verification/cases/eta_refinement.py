@@ -57,7 +57,7 @@ EXPONENT_RANGE = (-0.6, -0.4)
 @register("eta-refinement", title="Critical Stokes number against the cut-off eta",
           reference="Seed: St_c = 8/(3 sqrt 2) eta^-1/2 (eqs. Vc_Vt, Stc)",
           params=PARAMS, headline="st_c_exponent",
-          tolerances={"st_c_exponent": 0.02, "st_c_prefactor": 0.05})
+          tolerances={"st_c_exponent": 0.02, "st_c_prefactor": 0.05, **RS.COST_TOLERANCES})
 def run(ctx):
     p = ctx.params
     base = RS.base_scene(p["base"])

@@ -123,7 +123,8 @@ FILM_GAP = 0.1  # the thin film: gaps below 0.1 R (diagnostics' V_gap_0p1R)
                     "V_c/V_t = 1 - St_c/St, -V_r/V_c = exp(-lambda t_c/2m*), e_RB, e_Iz, "
                     "e_general",
           params=PARAMS, headline="st_c_eta001",
-          tolerances={"st_c_eta001": 0.02, "st_c_eta01": 0.02, "max_dev_e_rb_rigid": 0.05})
+          tolerances={"st_c_eta001": 0.02, "st_c_eta01": 0.02, "max_dev_e_rb_rigid": 0.05,
+                      **RS.COST_TOLERANCES})
 def run(ctx):
     p = ctx.params
     base = RS.base_scene(p["base"])
@@ -374,16 +375,24 @@ def _approach_split(ctx, ok, est):
     ctx.metric("film_loss_ratio_max", max(ratios))
     o_max, r_o = max(outer, key=lambda t: t[0])
     ctx.metric("outer_loss_max", o_max)
+    hi = max(outer, key=lambda t: t[1].St)  # the largest St
+    ctx.metric("outer_loss_at_max_st", hi[0])
+    by_st = sorted(zip([r.St for _, r in outer], ratios, strict=True))
+    outer_model = film_loss_lubrication(1.0, FILM_GAP, zeta0=1.0)
+    far_model = film_loss_lubrication(1.0, 1.0, zeta0=math.inf)
     ctx.note(
-        f"T-REB-3: in the film (gap {FILM_GAP:g} R to eta R) the DNS loses {min(ratios):.3g} "
-        f"to {max(ratios):.3g} times the velocity the lubrication force alone removes "
-        f"({len(rows)} rigid rebounds); outside it, where the seed's model has almost nothing "
-        f"(its lubrication loss from R to {FILM_GAP:g} R is "
-        f"{film_loss_lubrication(1.0, FILM_GAP, zeta0=1.0):.2g}/St), the DNS loses up to "
-        f"{o_max:.3g} V_t (St = {r_o.St:.4g}). That outer loss is what e_RB misses at large "
-        "St. A film ratio near 1 at moderate St says the resolved film is the seed's "
-        "lubrication film; a ratio above 1 at large St, that inertia (the added mass of the "
-        "closing gap) acts in the film too.")
+        f"T-REB-3 ({len(rows)} rigid rebounds): in the film (gap {FILM_GAP:g} R to eta R) the "
+        f"DNS loses {by_st[0][1]:.3g} times the velocity the leading-order lubrication force "
+        f"alone removes at St = {by_st[0][0]:.4g}, {by_st[-1][1]:.3g} times at St = "
+        f"{by_st[-1][0]:.4g} (" + ", ".join(f"{q:.3g} at {st:.4g}" for st, q in by_st) +
+        "). Outside the film the seed's model removes "
+        f"{outer_model:.2g}/St from R to {FILM_GAP:g} R and {far_model:.2g}/St beyond R; the "
+        f"DNS loses {o_max:.3g} V_t there at St = {r_o.St:.4g} and still {hi[0]:.3g} V_t at "
+        f"the largest St = {hi[1].St:.4g}, where the model's total is "
+        f"{est[hi[1].eta].model / hi[1].St:.3g}. The outer loss that does not fall as 1/St, "
+        "and the film's excess over lubrication at large St, are inertial (the added mass "
+        "of the closing gap, absent from the seed's quasi-steady force): they are what e_RB "
+        "misses at large St.")
 
 
 def _high_st_check(ctx, hc, est, ok):

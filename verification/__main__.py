@@ -2,7 +2,7 @@
 
     python -m verification run    [--tier quick|full] [--cases ID,...] [--out DIR]
     python -m verification report [--tier quick|full] [--cases ID,...] [--fresh]
-                                  [--reports-dir reports] [--cache-dir .cache/verify]
+                                  [--reports-dir DIR] [--cache-dir .cache/verify]
 
     python -m verification sweep  SPEC.toml [--scheduler tcp://host:port] [--workers N]
                                   [--out DIR] [--fresh] [--cache-dir .cache/sweeps]
@@ -22,6 +22,8 @@ from pathlib import Path
 
 from verification.runner import run_cases
 
+# the quick tier is the committed default report; a full-tier report lives beside it
+DEFAULT_REPORTS = {"quick": "reports", "full": "reports/full"}
 
 def _ids(text: str) -> list[str] | None:
     ids = [c.strip() for c in text.split(",") if c.strip()]
@@ -43,7 +45,10 @@ def main(argv: list[str] | None = None) -> int:
                      help="comma-separated case ids (default: all); the others are kept "
                           "from the existing report of this version")
     rep.add_argument("--fresh", action="store_true", help="ignore the cache: run every case")
-    rep.add_argument("--reports-dir", default="reports", help="where v<version>/ goes")
+    rep.add_argument("--reports-dir", default=None,
+                     help="where v<version>/ goes (default: reports/ for the quick tier, "
+                          "reports/full/ for the full tier, so that neither overwrites the "
+                          "other)")
     rep.add_argument("--cache-dir", default=".cache/verify", help="result cache (not in git)")
     rep.add_argument("--raw-dir", default="out/raw", help="large raw outputs (not in git)")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -71,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
 
         try:
             out = build_report(args.tier, ids=_ids(args.cases), fresh=args.fresh,
-                               reports_dir=Path(args.reports_dir),
+                               reports_dir=Path(args.reports_dir or DEFAULT_REPORTS[args.tier]),
                                cache_dir=Path(args.cache_dir), raw_dir=Path(args.raw_dir),
                                progress=not args.no_progress)
         except ValueError as exc:  # unknown case id, bad tier: a usage error

@@ -431,3 +431,23 @@ def test_provenance_of_the_real_repository():
     assert prov.git_info(Path("/"))["commit"] is None  # no git there: tolerated
     assert prov.cpu_info()["cores"] >= 1
     assert prov.dependency_versions()["numpy"]
+
+
+def test_git_info_names_the_changed_paths_exactly(tmp_path):
+    import subprocess
+
+    from verification.provenance import git_info
+
+    def git(*a):
+        subprocess.run(["git", *a], cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    for name in ("README.md", "b.py"):
+        (tmp_path / name).write_text("x\n")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    (tmp_path / "README.md").write_text("y\n")  # " M README.md": leading blank in porcelain
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "reports" / "r.md").write_text("report\n")  # reports/ never makes it dirty
+    info = git_info(tmp_path)
+    assert info["dirty"] is True and info["changed"] == ["README.md"]

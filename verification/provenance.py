@@ -58,13 +58,13 @@ def package_version(root: Path = ROOT) -> str:
             return "0+unknown"
 
 
-def _git(args: list[str], root: Path) -> str | None:
+def _git(args: list[str], root: Path, strip: bool = True) -> str | None:
     try:
         out = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True,
                              timeout=10, check=True)
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip()
+    return out.stdout.strip() if strip else out.stdout
 
 
 def git_info(root: Path = ROOT) -> dict[str, Any]:
@@ -78,7 +78,8 @@ def git_info(root: Path = ROOT) -> dict[str, Any]:
     commit = _git(["rev-parse", "HEAD"], root)
     if commit is None:
         return {"commit": None, "short": None, "branch": None, "dirty": None, "changed": []}
-    status = _git(["status", "--porcelain"], root)
+    # porcelain lines are "XY path": the leading blank of " M path" is part of the format
+    status = _git(["status", "--porcelain"], root, strip=False)
     changed = [] if status is None else [
         line[3:] for line in status.splitlines() if line[3:] and
         not line[3:].strip('"').startswith("reports/")]

@@ -47,12 +47,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _support import QUICK, ROOT  # noqa: E402  (tests/ is on sys.path)
+from _support import series_diff as _diff  # noqa: E402
 
-from core.scene import load_scene
 from core.simulation import SERIES_KEYS, Simulation
 
-ROOT = Path(__file__).resolve().parents[1]
-QUICK = load_scene(ROOT / "scenes" / "seed-rebound-quick.toml")
 SCENE = QUICK.with_overrides(**{
     "name": "determinism", "domain.x_max": 0.006, "domain.y_max": 0.008, "body.y": 0.003,
     "grid.cells_per_diameter": 8, "grid.gap_cells": 5, "grid.x_gap_cells_per_radius": 20,
@@ -64,19 +63,6 @@ def _run(scene):
     sim = Simulation.from_scene(scene)
     res = sim.run(progress=False)
     return res, sim.series_arrays()
-
-
-def _diff(a: dict, b: dict) -> dict[str, str]:
-    """Columns that are not bitwise equal (NaN == NaN), with where they first differ."""
-    out = {}
-    for k in SERIES_KEYS:
-        x, y = np.asarray(a[k]), np.asarray(b[k])
-        if x.shape != y.shape:
-            out[k] = f"lengths {x.size} vs {y.size}"
-        elif not np.array_equal(x, y, equal_nan=True):
-            i = int(np.argmax(~((x == y) | (np.isnan(x) & np.isnan(y)))))
-            out[k] = f"first at row {i}: {x[i]!r} vs {y[i]!r}"
-    return out
 
 
 def _physics(res: dict) -> dict:

@@ -30,21 +30,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _support import QUICK, SMALL  # noqa: E402  (tests/ is on sys.path)
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from core import __main__ as cli
-from core.scene import SceneError, dump_toml, load_scene
+from core.scene import SceneError, dump_toml
 from core.simulation import Simulation, SimulationError
 
-ROOT = Path(__file__).resolve().parents[1]
-QUICK = load_scene(ROOT / "scenes" / "seed-rebound-quick.toml")
-# the physics of the quick scene on a small grid: 8 cells per diameter, 5 across eta R, a
-# 6R x 10R half domain, release from 3R
-SMALL = QUICK.with_overrides(**{
-    "domain.x_max": 0.006, "domain.y_max": 0.01, "body.y": 0.003,
-    "grid.cells_per_diameter": 8, "grid.gap_cells": 5, "grid.x_gap_cells_per_radius": 20,
-    "run.t_end": 0.02})
 R = QUICK.body.radius
 ETA = QUICK.contact.eta
 

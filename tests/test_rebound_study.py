@@ -247,3 +247,25 @@ def test_film_loss_is_the_integral_of_the_lubrication_force():
     dv, _ = quad(lambda z: 6 / math.sqrt(2) * math.pi * mu * (R / z) ** 1.5, eta * R, 0.1 * R)
     St = float(M.stokes_number(rho_p, rho_f, 2 * R, v_t, mu))
     assert math.isclose(dv / m_star / v_t, film_loss_lubrication(St, eta), rel_tol=1e-9)
+
+
+def test_approach_split_separates_film_and_outer_loss(tmp_path):
+    # a run that follows lubrication exactly in the film and loses 0.1 V_t before it
+    import dataclasses
+    from types import SimpleNamespace
+
+    from verification.case import CaseContext
+    from verification.cases.rebound_st_sweep import _approach_split, film_loss_lubrication
+
+    St, eta = 60.0, 0.01
+    v01 = 0.9  # V(0.1 R) / V_t
+    vc = v01 - film_loss_lubrication(St, eta)
+    r = dataclasses.replace(_run(St, vc, vc=vc), V_gap_0p1R=-0.3 * v01)  # V_t = -0.3
+    soft = dataclasses.replace(r, alpha=4.0)  # soft contacts are left out
+    ctx = CaseContext(case_id="x", tier="quick", out_dir=tmp_path, params={})
+    _approach_split(ctx, [r, soft], {eta: SimpleNamespace(model=18.86)})
+    assert ctx.metrics["film_loss_ratio_min"] == pytest.approx(1.0, rel=1e-12)
+    assert ctx.metrics["film_loss_ratio_max"] == pytest.approx(1.0, rel=1e-12)
+    assert ctx.metrics["outer_loss_max"] == pytest.approx(0.1, rel=1e-12)
+    rows = (tmp_path / "tables" / "T-REB-3.csv").read_text().strip().splitlines()
+    assert len(rows) == 2  # header + the rigid run

@@ -29,33 +29,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _support import QUICK, ROOT, SMALL  # noqa: E402  (tests/ is on sys.path)
+from _support import series_diff as _series_diff  # noqa: E402
 
 from core.fluid import FluidSolver
-from core.scene import load_scene
 from core.simulation import SERIES_KEYS, Simulation, SimulationError
 
-ROOT = Path(__file__).resolve().parents[1]
-QUICK = load_scene(ROOT / "scenes" / "seed-rebound-quick.toml")
-# a much cheaper version of the same physics: 8 cells per diameter, 5 across eta R, a 6R x 10R
-# half domain, release from 3R; only its first steps are run (46 steps to t = 0.02 s)
-SMALL = QUICK.with_overrides(**{
-    "domain.x_max": 0.006, "domain.y_max": 0.01, "body.y": 0.003,
-    "grid.cells_per_diameter": 8, "grid.gap_cells": 5, "grid.x_gap_cells_per_radius": 20,
-    "run.t_end": 0.02})
 GAMMA_DISC = 8.0 / (3.0 * math.sqrt(2.0))  # St_c = gamma eta^-1/2 (seed, appendix)
-
-
-def _series_diff(a: dict, b: dict) -> dict[str, str]:
-    """Columns that are not bitwise equal (NaN == NaN), with where they first differ."""
-    out = {}
-    for k in SERIES_KEYS:
-        x, y = np.asarray(a[k]), np.asarray(b[k])
-        if x.shape != y.shape:
-            out[k] = f"lengths {x.size} vs {y.size}"
-        elif not np.array_equal(x, y, equal_nan=True):
-            i = int(np.argmax(~((x == y) | (np.isnan(x) & np.isnan(y)))))
-            out[k] = f"first at row {i}: {x[i]!r} vs {y[i]!r}"
-    return out
 
 
 def _steady(res: dict) -> dict:

@@ -671,8 +671,8 @@ def _rebound_growth(ctx, ok):
     steps = np.array([_f(x["steps"]) for x in lv], float)
     cpu = np.array([x["cpu"] for x in lv], float)
 
-    def slope(xs, ys):
-        return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
+    def slope(xs, ys):  # exponent of ys ~ xs^p (log-log least squares)
+        return loglog_slope(xs, ys).slope
 
     p_gap = ctx.metric("rebound_cpu_exponent_gap_cells", slope(gap, cpu))
     p_cells = ctx.metric("rebound_cpu_exponent_cells", slope(cells, cpu))

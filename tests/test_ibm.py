@@ -27,8 +27,12 @@ def _quadrant_quad(x: float, y: float) -> float:
         w = math.sqrt(max(1.0 - X * X, 0.0))
         return max(0.0, min(y, w) + w)
 
+    # breakpoints at the kinks X = +-sqrt(1 - y^2); one within 1e-8 of an end of [-1, 1]
+    # (|y| < 1e-4) is dropped: quad mishandles a breakpoint a few ulps from its endpoint
+    # (it returned pi/4 + 2.4e-6 at y = 6e-8), and the kink then only bounds a sliver of
+    # width y^2/2 < 5e-9 where the integrand is below 1e-4
     pts = [p for p in (math.sqrt(max(1 - y * y, 0.0)), -math.sqrt(max(1 - y * y, 0.0)))
-           if -1.0 < p < hi]
+           if -1.0 + 1e-8 < p < min(hi, 1.0 - 1e-8)]
     val, _ = quad(strip, -1.0, hi, points=pts or None, epsabs=1e-14, epsrel=1e-13,
                   limit=200)
     return val

@@ -174,6 +174,11 @@ def test_laplacian_stencils_equal_sparse_operators(gr):
         hx = min(np.min(dxc), np.min(dxf))
         hy = min(np.min(dyc), np.min(dyf))
         scale = np.max(np.abs(q)) * 2.0 * (1.0 / hx**2 + 1.0 / hy**2)
+        # and the spacings themselves: differences of coordinates of size |x| carry an
+        # error eps |x|, so two ways of computing a spacing h differ by ~eps |x|/h relative
+        # (faces near 0.55 with h = 0.0067 gave 1e2 eps)
+        coord = max(np.max(np.abs(grid.x.faces)), np.max(np.abs(grid.y.faces)))
+        scale *= 1.0 + coord / min(hx, hy)
         np.testing.assert_allclose(lap[sl], expect, rtol=0, atol=1e2 * EPS * scale,
                                    err_msg=f"variable {var}")
 

@@ -132,6 +132,8 @@ _TIME_TOL = {"rel": 3.0, "abs": 1e-3}
 _TOLERANCES: dict[str, Any] = {
     "tgv_order_per_time": (0.5, 0.05), "tgv_order_per_time_cfl": (0.5, 0.05),
     "jo_order_per_time": (0.5, 0.05),
+    "tgv_order_per_cpu_time": (0.5, 0.05), "jo_order_per_cpu_time": (0.5, 0.05),
+    "jo_best_wall_s_d1p5": _TIME_TOL, "jo_best_wall_s_d1p1": _TIME_TOL,
     "rebound_cpu_exponent_gap_cells": (0.5, 0.05), "rebound_cpu_exponent_cells": (0.5, 0.05),
     "rebound_steps_exponent_gap_cells": (0.5, 0.05), "jo_best_wall_s": _TIME_TOL,
     "tgv_finest_wall_s_fixed": _TIME_TOL, "tgv_finest_wall_s_cfl": _TIME_TOL,

@@ -24,12 +24,16 @@ the IBM box factorization, the AB2 history, the adaptive time step settling), th
 moves a little between rounds (a fraction of a cell).
 
 ``extra_info``: the grid (``nx, ny, n_cells, cells_per_diameter, gap_cells``); the time
-breakdown per step from ``sim.fluid.timings`` (wall clock), accumulated over the timed
-rounds only (``elliptic_s_per_step``: the three fast-diagonalization solves;
-``hook_s_per_step``: the IBM forcing; ``advection``, ``explicit``, ``projection_other``;
-``body_and_driver``: the rest of the step, body, contact, time-step choice and checks),
-``elliptic_share`` and ``ibm_share`` of the mean wall time of a step (``step_mean_s``;
-``step_mean_cpu_s`` is its CPU time); and the error the step reaches: ``div_max``
+breakdown per step from ``sim.fluid.timings`` (CPU time), accumulated over the timed
+rounds only (``elliptic_s_per_step``: the three fast-diagonalization solves alone;
+``hook_s_per_step``: the IBM forcing, of which ``ibm_box_solves_s_per_step`` are its
+banded Cholesky factorizations and solves; ``explicit`` (advection fused in, so
+``advection`` is 0), ``projection_other``; ``body_and_driver``: the rest of the step,
+body, contact, time-step choice and checks), ``elliptic_share`` and ``ibm_share`` of the
+mean wall time of a step (``step_mean_s``; ``step_mean_cpu_s`` is its CPU time);
+``step_over_global_elliptic`` (CPU step / the three global solves) and
+``step_over_all_elliptic`` (the same with the IBM's box solves counted); and the error the
+step reaches: ``div_max``
 (largest discrete divergence after the last step, 1/s), ``div_dt`` (the same times dt:
 the volume fraction of a cell created per step, round-off level for an exact projection)
 and ``ibm_slip`` (|mean v over the body's solid fractions - V_body| / |V_body|, the IBM's
@@ -90,6 +94,7 @@ def error_proxies(sim: Simulation, dt: float) -> dict:
 def run(benchmark, sim: Simulation, rounds: int, family: str, cpd: int, **extra):
     """Time ``rounds`` steps of ``sim`` (already warmed up); fill ``extra_info``."""
     t_before = sim.fluid.timings.as_dict()
+    box0 = sim.ibm.box_solve_time
     wall, cpu = [], []
 
     def step():
@@ -106,6 +111,8 @@ def run(benchmark, sim: Simulation, rounds: int, family: str, cpd: int, **extra)
     per = {k: (t_after[k] - t_before[k]) / n for k in
            ("elliptic", "advection", "explicit", "hook", "projection_other")}
     mean_step = float(np.mean(wall))
+    mean_cpu = float(np.mean(cpu))
+    box = (sim.ibm.box_solve_time - box0) / n  # the IBM's banded Cholesky calls (CPU)
     g, bs, b = sim.grid, sim.body_state, sim.body
     info = {
         "growth_family": family, "cells_per_diameter": cpd, "gap_cells": SIZES[cpd],
@@ -117,6 +124,10 @@ def run(benchmark, sim: Simulation, rounds: int, family: str, cpd: int, **extra)
         "body_and_driver_s_per_step": mean_step - sum(per.values()),
         "elliptic_share": per["elliptic"] / mean_step,
         "ibm_share": per["hook"] / mean_step,
+        # CPU clocks on both sides: the step against the elliptic solves it performs
+        "ibm_box_solves_s_per_step": box,
+        "step_over_global_elliptic": mean_cpu / per["elliptic"],
+        "step_over_all_elliptic": mean_cpu / (per["elliptic"] + box),
         "dt": dt, "y_over_R": bs.y / b.radius, "v_body": bs.v,
         "in_contact_at_start": bool(contact0), "in_contact_at_end": bool(bs.in_contact),
         "ibm_box_size": int(sim.ibm.last_box_size),

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from core import fused
 from core import operators as ops
 from core.boundaries import Boundaries
 from core.elliptic import FastDiagonalization
@@ -77,7 +78,13 @@ class FluidState:
 
 @dataclass
 class StepTimings:
-    """CPU time spent per part of the step (seconds, accumulated)."""
+    """CPU time spent per part of the step (seconds, accumulated).
+
+    ``elliptic``: the three fast-diagonalization calls alone; ``explicit``: the predictor's
+    right-hand side, advection included (one fused kernel per component, so ``advection``
+    stays 0 unless a subclass times it apart), and the update and boundary fills around the
+    predictor solve; ``hook``: the immersed boundary; ``projection_other``: divergence,
+    correction, pressure update and fills."""
 
     elliptic: float = 0.0
     advection: float = 0.0
@@ -117,6 +124,12 @@ class FluidSolver:
         self.poisson = FastDiagonalization(*self.B.p_operators(), 0.0, -1.0)
         self.timings = StepTimings() if timed else None
         self._phi = np.zeros(grid.shape_p)
+        # scratch of one step: the predictor's right-hand sides and the divergence
+        self._rhs = fused.PredictorRHS(self.geom)
+        self._rhs_u, self._rhs_v = np.zeros(grid.shape_u), np.zeros(grid.shape_v)
+        self._div = np.zeros(grid.shape_p)
+        shape = lambda s: (s[0].stop - s[0].start, s[1].stop - s[1].start)  # noqa: E731
+        self._du, self._dv = np.empty(shape(self.su)), np.empty(shape(self.sv))
 
     # --- pieces ----------------------------------------------------------------------------
     def _set_dt(self, dt: float) -> None:
@@ -153,51 +166,54 @@ class FluidSolver:
         clock = time.process_time
         T = self.timings
         g = self.geom
-        a = (g["dxc"], g["dxf"], g["dyc"], g["dyf"])
         su, sv, sp = self.su, self.sv, self.sp
         t0 = clock()
         self._set_dt(dt)
         self.fill(s)
-        ru = self.nu * ops.laplacian_u(s.u, *a)
-        rv = self.nu * ops.laplacian_v(s.v, *a)
-        ru -= ops.gradient_x(s.p, g["dxf"])
-        rv -= ops.gradient_y(s.p, g["dyf"])
-        t1 = clock()
-        if self.advection:
-            nu_, nv_ = self.advection_terms(s.u, s.v)
-            if s.adv_u is None:
-                ru -= nu_
-                rv -= nv_
-            else:
-                w = dt / s.dt_prev
-                ru -= (1.0 + 0.5 * w) * nu_ - 0.5 * w * s.adv_u
-                rv -= (1.0 + 0.5 * w) * nv_ - 0.5 * w * s.adv_v
-            s.adv_u, s.adv_v = nu_, nv_
-        t2 = clock()
+        # predictor right-hand side, advection (AB2) included: one fused pass per component
+        advect = self.advection
+        if not advect:
+            ca = cb = 0.0
+        elif s.adv_u is None:
+            ca, cb = 1.0, 0.0  # Euler on the first step
+        else:
+            w = dt / s.dt_prev
+            ca, cb = 1.0 + 0.5 * w, 0.5 * w
+        adv_u = np.zeros_like(s.u) if advect else self._rhs_u
+        adv_v = np.zeros_like(s.v) if advect else self._rhs_v
+        rhs_u, rhs_v = self._rhs_u, self._rhs_v
+        self._rhs.u(s.u, s.v, s.p, s.adv_u, self.nu, ca, cb, dt, advect, adv_u, rhs_u)
+        self._rhs.v(s.u, s.v, s.p, s.adv_v, self.nu, ca, cb, dt, advect, adv_v, rhs_v)
+        if advect:
+            s.adv_u, s.adv_v = adv_u, adv_v
+        t1 = t2 = clock()
         if self.forcing is not None:
             fu, fv = self.forcing(s.t + 0.5 * dt)
-            ru += fu
-            rv += fv
-        t3 = clock()
-        s.u[su] += self.helm_u.solve(dt * ru[su])
-        s.v[sv] += self.helm_v.solve(dt * rv[sv])
+            rhs_u += dt * fu
+            rhs_v += dt * fv
+        t3 = clock()  # the elliptic timers hold the solves alone
+        du = self.helm_u.solve(rhs_u[su], out=self._du)
+        dv = self.helm_v.solve(rhs_v[sv], out=self._dv)
         t4 = clock()
+        s.u[su] += du
+        s.v[sv] += dv
         self.B.fill_u(s.u)
         self.B.fill_v(s.v)
+        t4a = clock()
         if hook is not None:
             hook(s.u, s.v, s.t + dt, dt)
             self.B.fill_u(s.u)
             self.B.fill_v(s.v)
         t5 = clock()
-        div = self.divergence(s.u, s.v)
-        t6 = clock()
+        div_dt = fused.divergence_scaled(s.u, s.v, g["dxc"], g["dyc"], 1.0 / dt, self._div)
         phi = self._phi
-        phi[sp] = self.poisson.solve(div[sp] / dt)
+        t6 = clock()
+        self.poisson.solve(div_dt[sp], out=phi[sp])
         t7 = clock()
         self.B.fill_p(phi)
-        s.u[su] -= dt * ops.gradient_x(phi, g["dxf"])[su]
-        s.v[sv] -= dt * ops.gradient_y(phi, g["dyf"])[sv]
-        s.p[sp] += phi[sp] - self.theta * self.nu * div[sp]
+        # p += phi - theta nu D u*  (= theta nu dt (D u* / dt))
+        fused.project(s.u, s.v, s.p, phi, div_dt, dt, self.theta * self.nu * dt, g["dxf"],
+                      g["dyf"], su, sv, sp)
         self.B.fill_u(s.u)
         self.B.fill_v(s.v)
         self.B.fill_p(s.p)
@@ -206,10 +222,10 @@ class FluidSolver:
         s.dt_prev = dt
         if T is not None:
             t8 = clock()
-            T.explicit += (t1 - t0) + (t3 - t2)
+            T.explicit += (t1 - t0) + (t3 - t2) + (t4a - t4)
             T.advection += t2 - t1
             T.elliptic += (t4 - t3) + (t7 - t6)
-            T.hook += t5 - t4
+            T.hook += t5 - t4a
             T.projection_other += (t6 - t5) + (t8 - t7)
             T.n_solves += 3
             T.n_steps += 1

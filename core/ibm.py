@@ -38,9 +38,11 @@ body and are doubled (``mirror=True``); the x-force and the torque then vanish b
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from core.boundaries import Boundaries
 from core.grid import Grid
@@ -69,6 +71,70 @@ def rectangle_fraction(x0, x1, y0, y1, xc: float, yc: float, radius: float) -> n
     a = lambda x, y: quadrant_area((x - xc) / radius, (y - yc) / radius)  # noqa: E731
     area = a(x1, y1) - a(x0, y1) - a(x1, y0) + a(x0, y0)
     cell = (x1 - x0) * (y1 - y0) / radius**2
+    return np.clip(area / cell, 0.0, 1.0)
+
+
+@njit(cache=True)
+def _tensor_fraction(xe, ye, xc, yc, radius, out):
+    # tensor_fraction_numpy, one corner row at a time (the quadrant area at a corner is
+    # shared by four cells)
+    nx, ny = xe.size - 1, ye.size - 1
+    r2 = radius * radius
+    prev = np.empty(ny + 1)
+    cur = np.empty(ny + 1)
+    for i in range(nx + 1):
+        X = (xe[i] - xc) / radius
+        for j in range(ny + 1):
+            cur[j] = _quadrant_area_scalar(X, (ye[j] - yc) / radius)
+        if i > 0:
+            wx = xe[i] - xe[i - 1]
+            for j in range(ny):
+                area = cur[j + 1] - prev[j + 1] - cur[j] + prev[j]
+                f = area / (wx * (ye[j + 1] - ye[j]) / r2)
+                out[i - 1, j] = min(max(f, 0.0), 1.0)
+        prev, cur = cur, prev
+
+
+@njit(cache=True)
+def _prim_scalar(X):
+    return 0.5 * (X * np.sqrt(max(1.0 - X * X, 0.0)) + np.arcsin(X))
+
+
+@njit(cache=True)
+def _quadrant_area_scalar(x, y):
+    if y <= -1.0:
+        return 0.0
+    xc = min(max(x, -1.0), 1.0)
+    w = np.sqrt(max(1.0 - y * y, 0.0))
+    m = min(max(xc, -w), w)
+    chord = _prim_scalar(m) - _prim_scalar(-w)
+    if y >= 0.0:
+        return 2.0 * (_prim_scalar(xc) - _prim_scalar(-1.0)) - (chord - y * (m + w))
+    return chord + y * (m + w)
+
+
+def tensor_fraction(xe: np.ndarray, ye: np.ndarray, xc: float, yc: float,
+                    radius: float) -> np.ndarray:
+    """``rectangle_fraction`` of the tensor cells ``[xe[i], xe[i+1]] x [ye[j], ye[j+1]]``
+    (numba kernel of ``tensor_fraction_numpy``)."""
+    xe = np.ascontiguousarray(xe, dtype=float)
+    ye = np.ascontiguousarray(ye, dtype=float)
+    out = np.empty((max(xe.size - 1, 0), max(ye.size - 1, 0)))
+    if out.size:
+        _tensor_fraction(xe, ye, float(xc), float(yc), float(radius), out)
+    return out
+
+
+def tensor_fraction_numpy(xe: np.ndarray, ye: np.ndarray, xc: float, yc: float,
+                          radius: float) -> np.ndarray:
+    """``rectangle_fraction`` of the tensor cells ``[xe[i], xe[i+1]] x [ye[j], ye[j+1]]``.
+
+    Adjacent cells share corners, so the quadrant area is evaluated once per corner
+    (a quarter of the evaluations); the arithmetic per cell is the same as
+    ``rectangle_fraction``'s, so the result is bitwise identical."""
+    A = quadrant_area((xe[:, None] - xc) / radius, (ye[None, :] - yc) / radius)
+    area = A[1:, 1:] - A[:-1, 1:] - A[1:, :-1] + A[:-1, :-1]
+    cell = (xe[1:] - xe[:-1])[:, None] * (ye[1:] - ye[:-1])[None, :] / radius**2
     return np.clip(area / cell, 0.0, 1.0)
 
 
@@ -112,6 +178,10 @@ class DiscIBM:
         self._L1d = None  # sparse 1D operators of u and v, built on first use
         self.last_box_size = 0
         self._box_solvers: dict[str, _BoxSolver] = {}
+        # CPU seconds in the boxes' banded Cholesky factorizations and solves (the IBM's own
+        # elliptic work, reported apart from its bookkeeping)
+        self.box_solve_time = 0.0
+        self._widths = ((grid.x.faces, grid.x.widths), (grid.y.faces, grid.y.widths))
 
     # --- geometry --------------------------------------------------------------------------
     @staticmethod
@@ -130,12 +200,20 @@ class DiscIBM:
         ju = self._range(*self._u_y, yc - R, yc + R)
         iv = self._range(*self._v_x, xc - R, xc + R)
         jv = self._range(*self._v_y, yc - R, yc + R)
-        phi_u = rectangle_fraction(self._u_x[0][iu, None], self._u_x[1][iu, None],
-                                   self._u_y[0][None, ju], self._u_y[1][None, ju], xc, yc, R)
-        phi_v = rectangle_fraction(self._v_x[0][iv, None], self._v_x[1][iv, None],
-                                   self._v_y[0][None, jv], self._v_y[1][None, jv], xc, yc, R)
+        phi_u = self._fraction(self._u_x, self._u_y, iu, ju, xc, yc, R)
+        phi_v = self._fraction(self._v_x, self._v_y, iv, jv, xc, yc, R)
         self._cache = Fractions(iu, ju, phi_u, iv, jv, phi_v, xc, yc)
         return self._cache
+
+    @staticmethod
+    def _fraction(bx, by, i: slice, j: slice, xc: float, yc: float, R: float | None = None):
+        (x0, x1), (y0, y1) = bx, by
+        if i.stop <= i.start or j.stop <= j.start:
+            return np.zeros((max(i.stop - i.start, 0), max(j.stop - j.start, 0)))
+        # control volumes of one unknown tile the axis: evaluate corners once
+        xe = np.concatenate([x0[i], x1[i.stop - 1:i.stop]])
+        ye = np.concatenate([y0[j], y1[j.stop - 1:j.stop]])
+        return tensor_fraction(xe, ye, xc, yc, R)
 
     def _views(self, fr: Fractions, u: np.ndarray, v: np.ndarray):
         """Views of the unknowns inside the box, and the box's control volumes."""
@@ -159,7 +237,8 @@ class DiscIBM:
 
     # --- implicit forcing -----------------------------------------------------------------
     def _operators(self):
-        """(lower, diag, upper) of the 1D operators ``L = W^-1 S`` of u and v."""
+        """Per component: the (lower, diag, upper) of the 1D operators ``L = W^-1 S`` in x
+        and y, and their weights ``(w_x, w_y)``."""
         if self._L1d is None:
             def tri(op):
                 lower = np.concatenate([[0.0], op.off]) / op.w
@@ -168,8 +247,14 @@ class DiscIBM:
 
             ux, uy = self.B.u_operators()
             vx, vy = self.B.v_operators()
-            self._L1d = {"u": (tri(ux), tri(uy)), "v": (tri(vx), tri(vy))}
+            self._L1d = {"u": (tri(ux), tri(uy), (ux.w, uy.w)),
+                         "v": (tri(vx), tri(vy), (vx.w, vy.w))}
         return self._L1d
+
+    def _box_solver(self, comp: str, ib: slice, jb: slice) -> _BoxSolver:
+        bounds = (self._u_x + self._u_y) if comp == "u" else (self._v_x + self._v_y)
+        tx, ty, w = self._operators()[comp]
+        return _BoxSolver(ib, jb, tx, ty, bounds, weights=w)
 
     def _implicit_component(self, comp: str, q: np.ndarray, xc: float, yc: float,
                             target, c: float, reach: float):
@@ -185,19 +270,29 @@ class DiscIBM:
             pad = 2.0 * self._cell_near(xc, yc)
             ib = self._range(x0, x1, need[0] - pad, need[1] + pad)
             jb = self._range(y0, y1, need[2] - pad, need[3] + pad)
-            tx, ty = self._operators()[comp]
-            bs = _BoxSolver(ib, jb, tx, ty, (x0, x1, y0, y1))
+            bs = self._box_solver(comp, ib, jb)
             self._box_solvers[comp] = bs
         ib, jb = bs.ib, bs.jb
-        phi = rectangle_fraction(x0[ib, None], x1[ib, None], y0[None, jb], y1[None, jb],
-                                 xc, yc, self.radius)
+        # the solid fractions vanish outside the disc's bounding range (computed once per
+        # position and shared with internal_momentum)
+        fr = self.fractions(xc, yc)
+        i_d, j_d, phi_d = (fr.iu, fr.ju, fr.phi_u) if comp == "u" else (fr.iv, fr.jv, fr.phi_v)
+        phi = np.zeros(bs.shape)
+        if phi_d.size:
+            if not (ib.start <= i_d.start and i_d.stop <= ib.stop and jb.start <= j_d.start
+                    and j_d.stop <= jb.stop):  # the box always contains the disc
+                raise RuntimeError("implicit forcing box does not contain the disc")
+            phi[i_d.start - ib.start:i_d.stop - ib.start,
+                j_d.start - jb.start:j_d.stop - jb.start] = phi_d
         s = self.su if comp == "u" else self.sv
         qb = q[s[0].start + ib.start:s[0].start + ib.stop,
                s[1].start + jb.start:s[1].start + jb.stop]
         pos = (self._u_pos if comp == "u" else self._v_pos)
         X, Y = pos[0][ib, None], pos[1][None, jb]
         tgt = np.broadcast_to(target(X, Y), qb.shape)
+        t_before = bs.solve_time
         e, dtf = bs.solve(phi, c, tgt - qb)
+        self.box_solve_time += bs.solve_time - t_before
         qb += e
         self.last_box_size += qb.size
         return dtf, X, Y, bs.dV
@@ -209,9 +304,7 @@ class DiscIBM:
         for comp, (i0, i1, j0, j1) in boxes.items():
             (x0, x1), (y0, y1) = (self._u_x, self._u_y) if comp == "u" else (self._v_x,
                                                                                self._v_y)
-            tx, ty = self._operators()[comp]
-            self._box_solvers[comp] = _BoxSolver(slice(i0, i1), slice(j0, j1), tx, ty,
-                                                 (x0, x1, y0, y1))
+            self._box_solvers[comp] = self._box_solver(comp, slice(i0, i1), slice(j0, j1))
 
     def _cell_near(self, xc: float, yc: float) -> float:
         gx, gy = self.grid.x, self.grid.y
@@ -220,15 +313,14 @@ class DiscIBM:
         return float(max(gx.widths[i], gy.widths[j]))
 
     def _force_implicit(self, u, v, xc, yc, U, V, omega, dt, c):
-        h = max(float(self.grid.x.widths.max()), float(self.grid.y.widths.max()))
+        (fx, wx), (fy, wy) = self._widths
+        h = max(float(wx.max()), float(wy.max()))
         reach = self.radius + max(self.margin * np.sqrt(c), 0.0)
         # at least a few cells beyond the surface, wherever the body is
-        hx = self.min_margin_cells * float(np.max(self.grid.x.widths[
-            self._range(self.grid.x.faces[:-1], self.grid.x.faces[1:], xc - reach,
-                        xc + reach)]))
-        hy = self.min_margin_cells * float(np.max(self.grid.y.widths[
-            self._range(self.grid.y.faces[:-1], self.grid.y.faces[1:], yc - reach,
-                        yc + reach)]))
+        hx = self.min_margin_cells * float(np.max(wx[
+            self._range(fx[:-1], fx[1:], xc - reach, xc + reach)]))
+        hy = self.min_margin_cells * float(np.max(wy[
+            self._range(fy[:-1], fy[1:], yc - reach, yc + reach)]))
         reach = max(reach, self.radius + max(hx, hy)) if h > 0 else reach
         self.last_box_size = 0
         dfu, Xu, Yu, dVu = self._implicit_component(
@@ -290,19 +382,27 @@ class _BoxSolver:
     """The implicit forcing problem on a fixed box of unknowns.
 
     ``M e = Phi diag(H) r`` with ``M = (1 - Phi) H + Phi diag(H)``, ``H = I - c K`` and ``K``
-    the box's 5-point Laplacian (homogeneous data outside the box). ``M`` has the diagonal
-    of ``H`` and the off-diagonals of ``H`` scaled by ``1 - phi`` of their row. Ordered with
-    the shorter box dimension inside, it is a band matrix of half-bandwidth
-    ``min(nbx, nby)``: assembled directly from the 1D stencils and factorized by LAPACK's
-    banded LU (``dgbtrf``, partial pivoting), or, past ``BANDED_MAX`` (where dgbtrf slows
-    down sharply: 1.1 s against 24 ms for sparse LU at bandwidth 69, measured), by SuperLU
-    with a minimum-degree ordering. The factorization is reused while ``phi`` and ``c`` are
-    unchanged (steady solves).
+    the box's 5-point Laplacian (homogeneous data outside the box, ``K = W^-1 S`` per
+    direction). Solved as the equivalent symmetric positive definite system:
+
+    - a fully solid unknown (``phi = 1``) has ``e = r`` (its row is diagonal), so it is
+      eliminated: its couplings go to the right-hand sides of its neighbours;
+    - every other row is divided by ``1 - phi`` and multiplied by its control volume
+      ``V = wx wy``: ``(V H + diag(V H_ii phi / (1 - phi))) e = V H_ii phi / (1 - phi) r``.
+      ``V H`` is symmetric (``V K = Sx (x) Wy + Wx (x) Sy``) and positive definite, and the
+      added diagonal is non-negative.
+
+    Ordered with the shorter box dimension inside, it is a band matrix of half-bandwidth
+    ``min(nbx, nby)``, factorized by LAPACK's banded Cholesky (``dpbtrf``): no pivoting, and
+    a quarter of the work of the banded LU of ``M`` (whose partial pivoting doubles the
+    upper bandwidth; measured 0.63 ms against 1.07 ms at 2 296 unknowns, half-bandwidth 41).
+    ``reference_solve`` solves ``M e`` as written (sparse LU): the tests compare the two.
+    The factorization is reused while ``phi`` and ``c`` are unchanged (steady solves).
     """
 
-    BANDED_MAX = 48  # half-bandwidth up to which LAPACK's banded LU beats sparse LU here
+    SOLID = 1.0 - 1e-12  # phi above this: e = r (the row's fluid part is below round-off)
 
-    def __init__(self, ib: slice, jb: slice, tri_x, tri_y, bounds):
+    def __init__(self, ib: slice, jb: slice, tri_x, tri_y, bounds, weights=None):
         self.ib, self.jb = ib, jb
         nbx, nby = ib.stop - ib.start, jb.stop - jb.start
         self.shape = (nbx, nby)
@@ -317,9 +417,18 @@ class _BoxSolver:
         self.dV = np.outer(x1[ib] - x0[ib], y1[jb] - y0[jb])
         self.box = (x0[ib.start], x1[ib.stop - 1], y0[jb.start], y1[jb.stop - 1])
         self.Kdiag = self.tx[1][:, None] + self.ty[1][None, :]
-        self._lu = None
-        self._lu_key = None
+        # the weights W of K = W^-1 S (the operators' own; default: the control volumes)
+        wx, wy = (x1 - x0, y1 - y0) if weights is None else weights
+        wx, wy = np.asarray(wx, float)[ib], np.asarray(wy, float)[jb]
+        self.V = np.outer(wx, wy)
+        # symmetric couplings of V K: (i, j)-(i+1, j) and (i, j)-(i, j+1); 0 at the box edge
+        self.Sx = np.outer(self.tx[2] * wx, wy)
+        self.Sy = np.outer(wx, self.ty[2] * wy)
+        self._chol = None
+        self._key = None
         self.n_factorizations = 0
+        self.solve_time = 0.0  # CPU seconds in LAPACK's factorization and solve
+        self._band = None
 
     def covers(self, need) -> bool:
         x0, x1, y0, y1 = self.box
@@ -335,70 +444,97 @@ class _BoxSolver:
         Ke[:, :-1] += uy[None, :-1] * e[:, 1:]
         return Ke
 
-    def _factor(self, phi: np.ndarray, c: float):
-        from scipy.linalg.lapack import dgbtrf
+    def _system(self, phi: np.ndarray, c: float):
+        """The SPD system's diagonal, couplings (zero where a solid unknown is involved)
+        and the per-unknown right-hand-side factor, on the box."""
+        solid = phi >= self.SOLID
+        fluid_part = np.where(solid, 1.0, 1.0 - phi)
+        hd = 1.0 - c * self.Kdiag
+        diag = np.where(solid, 1.0, self.V * hd / fluid_part)
+        rhs_factor = np.where(solid, 1.0, self.V * hd * phi / fluid_part)
+        cx = -c * self.Sx  # coupling of (i, j) with (i+1, j)
+        cy = -c * self.Sy  # coupling of (i, j) with (i, j+1)
+        return solid, diag, cx, cy, rhs_factor
 
-        (lx, _, ux), (ly, _, uy) = self.tx, self.ty
-        w = 1.0 - phi  # (nbx, nby): off-diagonal scaling of each row
-        diag = 1.0 - c * self.Kdiag
-        # neighbours of row (i, j): x-1, x+1, y-1, y+1 coefficients of M
-        cxm = -c * w * lx[:, None]
-        cxp = -c * w * ux[:, None]
-        cym = -c * w * ly[None, :]
-        cyp = -c * w * uy[None, :]
+    def _factor(self, diag, cx, cy, solid):
+        from scipy.linalg.lapack import dpbtrf
+
+        cx = cx.copy()
+        cy = cy.copy()
+        cx[:-1][solid[:-1] | solid[1:]] = 0.0
+        cy[:, :-1][solid[:, :-1] | solid[:, 1:]] = 0.0
         if self.inner_y:
-            nb, order = self.shape[1], (diag, cym, cyp, cxm, cxp)
+            nb, d, cin, cout = self.shape[1], diag, cy, cx
         else:  # transpose: x is the inner index
-            nb = self.shape[0]
-            order = tuple(a.T for a in (diag, cxm, cxp, cym, cyp))
-        d, im, ip, om, op = (np.ascontiguousarray(a).ravel() for a in order)
+            nb, d, cin, cout = self.shape[0], diag.T, cx.T, cy.T
+        d, cin, cout = (np.ascontiguousarray(a).ravel() for a in (d, cin, cout))
         n = d.size
-        kl = ku = nb
-        if nb > self.BANDED_MAX:
-            ab = None
+        kd = min(nb, n - 1)
+        # upper storage, A[i, j] at ab[kd + i - j, j]; the buffer is kept (a fresh one of
+        # this size costs page faults) and overwritten by the factor
+        ab = self._band
+        if ab is None or ab.shape != (kd + 1, n):
+            ab = self._band = np.zeros((kd + 1, n), order="F")
         else:
-            ab = np.zeros((2 * kl + ku + 1, n), order="F")
-        base = kl + ku  # A[i, j] is stored at ab[base + i - j, j]
-        if ab is not None:
-            ab[base, :] = d
-            ab[base - 1, 1:] = ip[:-1]  # A[j-1, j]: row j-1's inner +1 neighbour
-            ab[base + 1, :-1] = im[1:]  # A[j+1, j]: row j+1's inner -1 neighbour
-            ab[base - nb, nb:] = op[:-nb]  # A[j-nb, j]: outer +1
-            ab[base + nb, :-nb] = om[nb:]  # A[j+nb, j]: outer -1
-        if nb > self.BANDED_MAX:
-            # LAPACK's banded LU slows down sharply past this bandwidth: sparse LU instead
-            import scipy.sparse as sp
-            import scipy.sparse.linalg as spla
-
-            M = sp.diags([im[1:], ip[:-1], om[nb:], op[:-nb], d], [-1, 1, -nb, nb, 0],
-                         format="csc")
-            self.n_factorizations += 1
-            return ("sparse", spla.splu(M, permc_spec="MMD_AT_PLUS_A"))
-        lu, piv, info = dgbtrf(ab, kl, ku, overwrite_ab=True)
+            ab[:] = 0.0
+        ab[kd] = d
+        if kd >= 1:
+            ab[kd - 1, 1:] = cin[:-1]  # A[k, k+1]: the inner neighbour (0 across a line)
+        if nb <= kd and nb < n:
+            ab[kd - nb, nb:] = cout[:-nb]  # A[k, k+nb]: the outer neighbour
+        t0 = time.process_time()
+        chol, info = dpbtrf(ab, lower=0, overwrite_ab=1)
+        self.solve_time += time.process_time() - t0
         if info != 0:
-            raise np.linalg.LinAlgError(f"implicit forcing matrix is singular (info={info})")
+            raise np.linalg.LinAlgError(f"implicit forcing matrix is not positive definite "
+                                        f"(dpbtrf info={info})")
         self.n_factorizations += 1
-        return ("banded", (lu, piv, kl, ku))
+        return chol
 
     def solve(self, phi: np.ndarray, c: float, diff: np.ndarray):
-        from scipy.linalg.lapack import dgbtrs
+        from scipy.linalg.lapack import dpbtrs
 
         key = (c, phi.tobytes())
-        if self._lu is None or key != self._lu_key:
-            self._lu = self._factor(phi, c)
-            self._lu_key = key
-        kind, fac = self._lu
-        hd = 1.0 - c * self.Kdiag
-        rhs = phi * hd * diff
-        b = np.ascontiguousarray(rhs if self.inner_y else rhs.T)
-        if kind == "banded":
-            lu, piv, kl, ku = fac
-            x, info = dgbtrs(lu, kl, ku, b.ravel(), piv)
-        else:
-            x = fac.solve(b.ravel())
-        e = x.reshape(b.shape)
+        if self._chol is None or key != self._key:
+            solid, diag, cx, cy, rf = self._system(phi, c)
+            self._chol = (self._factor(diag, cx, cy, solid), solid, cx, cy, rf)
+            self._key = key
+        chol, solid, cx, cy, rf = self._chol
+        rhs = rf * diff
+        if solid.any():  # the eliminated solid unknowns' couplings, moved to the right
+            rs = np.where(solid, diff, 0.0)
+            corr = np.zeros_like(rhs)
+            corr[:-1] += cx[:-1] * rs[1:]
+            corr[1:] += cx[:-1] * rs[:-1]
+            corr[:, :-1] += cy[:, :-1] * rs[:, 1:]
+            corr[:, 1:] += cy[:, :-1] * rs[:, :-1]
+            rhs -= np.where(solid, 0.0, corr)
+        b = np.ascontiguousarray(rhs if self.inner_y else rhs.T).ravel()
+        t0 = time.process_time()
+        x, info = dpbtrs(chol, b, lower=0)
+        self.solve_time += time.process_time() - t0
+        e = x.reshape(rhs.shape if self.inner_y else rhs.T.shape)
         if not self.inner_y:
             e = e.T
         e = np.ascontiguousarray(e)
         dtf = e - c * self.apply_K(e)
         return e, dtf
+
+    def reference_solve(self, phi: np.ndarray, c: float, diff: np.ndarray):
+        """``M e = Phi diag(H) r`` assembled as written and solved by sparse LU (the
+        reference of ``solve``)."""
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+
+        def tri(t):
+            lower, diag, upper = t
+            return sp.diags([lower[1:], diag, upper[:-1]], [-1, 0, 1])
+
+        nbx, nby = self.shape
+        K = sp.kron(tri(self.tx), sp.identity(nby)) + sp.kron(sp.identity(nbx), tri(self.ty))
+        H = (sp.identity(nbx * nby) - c * K).tocsr()
+        p = phi.ravel()
+        hd = H.diagonal()
+        M = sp.diags(1.0 - p) @ H + sp.diags(p * hd)
+        e = spla.spsolve(M.tocsc(), p * hd * diff.ravel()).reshape(self.shape)
+        return e, (H @ e.ravel()).reshape(self.shape)

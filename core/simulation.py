@@ -35,6 +35,7 @@ from core.boundaries import Boundaries
 from core.contact import SpringContact
 from core.diagnostics import derived_results
 from core.fluid import FluidSolver, FluidState
+from core.fused import all_finite
 from core.grid import Grid
 from core.ibm import DiscIBM
 
@@ -231,6 +232,14 @@ class Simulation:
 
     # --- one step --------------------------------------------------------------------------
     def step(self) -> float:
+        c0 = time.process_time()
+        dt = self._step()
+        T = self.fluid.timings
+        if T is not None:  # the whole step's CPU time, driver included
+            T.extra["step_total"] = T.extra.get("step_total", 0.0) + time.process_time() - c0
+        return dt
+
+    def _step(self) -> float:
         dt = self.choose_dt()
         s = self.state
         b, bs = self.body, self.body_state
@@ -263,8 +272,7 @@ class Simulation:
 
     def _check(self, dt: float) -> None:
         s = self.state
-        umax = max(float(np.max(np.abs(s.u))), float(np.max(np.abs(s.v))))
-        if not math.isfinite(umax) or not np.all(np.isfinite(s.p)):
+        if not all_finite(s.u, s.v, s.p):
             bad = np.argwhere(~np.isfinite(s.u))
             where = ""
             if bad.size:
@@ -452,6 +460,8 @@ class Simulation:
                                "mu": self.mu, "rho_f": self.rho_f}
         if self.fluid.timings is not None:
             res["timings"] = self.fluid.timings.as_dict()
+            if self.ibm is not None:
+                res["timings"]["ibm_box_solves"] = self.ibm.box_solve_time
         if self.body is not None:
             b = self.body
             res["events"] = [asdict(e) for e in b.events]

@@ -14,7 +14,14 @@ from scipy.integrate import quad
 
 from core.boundaries import Boundaries
 from core.grid import Axis, Grid
-from core.ibm import DiscIBM, _BoxSolver, quadrant_area, rectangle_fraction
+from core.ibm import (
+    DiscIBM,
+    _BoxSolver,
+    quadrant_area,
+    rectangle_fraction,
+    tensor_fraction,
+    tensor_fraction_numpy,
+)
 
 
 def _quadrant_quad(x: float, y: float) -> float:
@@ -162,23 +169,24 @@ def _dense_K(bs: _BoxSolver) -> np.ndarray:
     return np.kron(Tx, np.eye(nby)) + np.kron(np.eye(nbx), Ty)
 
 
-@pytest.mark.parametrize("shape", [(7, 5), (5, 9), (12, 12), (60, 52), (50, 61)])
+@pytest.mark.parametrize("shape", [(7, 5), (5, 9), (12, 12), (60, 52), (50, 61), (1, 6),
+                                   (6, 1)])
 def test_box_solver_equals_dense_solve(shape):
-    """M e = Phi diag(H) r, M = (1 - Phi) H + Phi diag(H), H = I - c K; banded LU for small
-    half-bandwidths, sparse LU beyond, both orderings."""
+    """M e = Phi diag(H) r, M = (1 - Phi) H + Phi diag(H), H = I - c K: the banded Cholesky
+    of the symmetrized system (solid unknowns eliminated) against the dense solve of M as
+    written and against the sparse-LU reference, both orderings, degenerate boxes."""
     rng = np.random.default_rng(sum(shape))
     g = Grid(_random_axis(rng, 0, 1, shape[0] + 6), _random_axis(rng, 0, 1, shape[1] + 6))
     B = Boundaries(g)
     ibm = DiscIBM(g, B, 0.2, 1.0)
     for comp in ("u", "v"):
-        tx, ty = ibm._operators()[comp]
         i0, j0 = 2, 3
         ib, jb = slice(i0, i0 + shape[0]), slice(j0, j0 + shape[1])
-        bounds = (ibm._u_x + ibm._u_y) if comp == "u" else (ibm._v_x + ibm._v_y)
-        bs = _BoxSolver(ib, jb, tx, ty, bounds)
+        bs = ibm._box_solver(comp, ib, jb)
         phi = rng.uniform(0, 1, shape)
         phi[rng.uniform(size=shape) < 0.2] = 0.0
         phi[rng.uniform(size=shape) < 0.2] = 1.0
+        phi.flat[0] = 1.0 - 1e-9  # nearly solid: a huge but finite diagonal
         r = rng.normal(size=shape)
         for c in (1e-4, 0.37):
             e, dtf = bs.solve(phi, c, r)
@@ -190,6 +198,43 @@ def test_box_solver_equals_dense_solve(shape):
             assert np.allclose(e.ravel(), e_ref, rtol=1e-10, atol=1e-12 * np.abs(e_ref).max())
             assert np.allclose(dtf.ravel(), H @ e_ref, rtol=1e-9,
                                atol=1e-11 * np.abs(H @ e_ref).max())
+            e_sp, dtf_sp = bs.reference_solve(phi, c, r)
+            assert np.max(np.abs(e - e_sp)) <= 1e-11 * np.abs(e_sp).max()
+            assert np.max(np.abs(dtf - dtf_sp)) <= 1e-10 * np.abs(dtf_sp).max()
+        # fully solid unknowns take the correction exactly: e = r
+        full = phi >= 1.0
+        assert np.array_equal(e[full], r[full])
+
+
+def test_box_solver_weights_are_the_control_volumes():
+    """The operators' weights W (of K = W^-1 S) equal the unknowns' control-volume widths,
+    so the symmetrizing volume V and the force's dV are the same."""
+    rng = np.random.default_rng(5)
+    g = Grid(_random_axis(rng, 0, 1, 17), _random_axis(rng, 0, 2, 23))
+    ibm = DiscIBM(g, Boundaries(g), 0.2, 1.0)
+    for comp, (bx, by) in (("u", (ibm._u_x, ibm._u_y)), ("v", (ibm._v_x, ibm._v_y))):
+        _, _, (wx, wy) = ibm._operators()[comp]
+        assert np.allclose(wx, bx[1] - bx[0], rtol=1e-14)
+        assert np.allclose(wy, by[1] - by[0], rtol=1e-14)
+
+
+def test_tensor_fraction_kernel_matches_references():
+    """The numpy tensor form is bitwise ``rectangle_fraction`` (same arithmetic per cell);
+    the numba kernel equals it to the round-off of a difference of quadrant areas (a few
+    ulps of pi, divided by the cell's area in units of R^2), on cells from 1e-4 R to R."""
+    rng = np.random.default_rng(9)
+    for n, spread in ((40, 1.5), (60, 0.05)):
+        xe = np.sort(rng.uniform(-spread, spread, n))
+        ye = np.sort(rng.uniform(-1.5, 1.5, n - 7))
+        for xc, yc, R in ((0.1, -0.2, 0.9), (0.0, 0.0, 1.3), (1.4, 1.4, 0.2), (0.0, 1.0, 1.0)):
+            ref = tensor_fraction_numpy(xe, ye, xc, yc, R)
+            b = rectangle_fraction(xe[:-1, None], xe[1:, None], ye[None, :-1], ye[None, 1:],
+                                   xc, yc, R)
+            assert np.array_equal(ref, b)
+            a = tensor_fraction(xe, ye, xc, yc, R)
+            cell = np.outer(np.diff(xe), np.diff(ye)) / R**2
+            assert np.all(np.abs(a - ref) <= 16 * np.finfo(float).eps * np.pi / cell)
+            assert np.all((a >= 0) & (a <= 1))
 
 
 @pytest.mark.parametrize("implicit,c", [(False, 0.0), (True, 1e-3), (True, 0.5)])

@@ -283,3 +283,24 @@ def test_max_cfl_rate_matches_numpy_reference():
     ref = ops.max_cfl_rate_numpy(u, v, G["dxc"], G["dyc"])
     assert ref > 0
     assert abs(ops.max_cfl_rate(u, v, G["dxc"], G["dyc"]) - ref) <= 1e-14 * ref
+
+
+@settings(max_examples=40, deadline=None)
+@given(grids(), st.sampled_from([None, np.nan, np.inf]), st.floats(0.0, 1.0))
+def test_max_cfl_rate_kernel_matches_reference_and_propagates_nan(gr, bad, where):
+    """The integer-ordered max of the kernel equals numpy's max; a non-finite velocity makes
+    the rate non-finite (a zero field gives exactly 0)."""
+    grid, rng = gr
+    G = grid.geometry()
+    u, v = rng.standard_normal(grid.shape_u), rng.standard_normal(grid.shape_v)
+    assert ops.max_cfl_rate(0 * u, 0 * v, G["dxc"], G["dyc"]) == 0.0
+    if bad is None:
+        ref = ops.max_cfl_rate_numpy(u, v, G["dxc"], G["dyc"])
+        assert ops.max_cfl_rate(u, v, G["dxc"], G["dyc"]) == pytest.approx(ref, rel=1e-14)
+        return
+    nx, ny = grid.shape
+    i, j = 1 + int(where * (nx - 1)), 1 + int(where * (ny - 1))
+    u[i, j] = bad
+    rate = ops.max_cfl_rate(u, v, G["dxc"], G["dyc"])
+    assert not np.isfinite(rate)
+    assert np.isnan(rate) == np.isnan(bad)

@@ -21,7 +21,8 @@ satisfies
 i.e. ``u*_i = (1 - phi_i) [its fluid row solved for u_i] + phi_i U_body``, which reduces to
 the explicit blend as ``dt -> 0`` and is independent of ``dt`` at steady state. It is solved
 as a correction ``e`` of the body-unaware predictor ``w`` (from the fast solver) in a box
-around the body: ``[(1 - Phi) H + Phi diag(H)] e = Phi diag(H) (U_body - w)``, sparse LU.
+around the body: ``[(1 - Phi) H + Phi diag(H)] e = Phi diag(H) (U_body - w)``, solved as
+the equivalent symmetric positive definite system by banded Cholesky (``_BoxSolver``).
 ``e`` decays like ``exp(-r / sqrt(theta nu dt))`` in the fluid, so the box extends
 ``margin`` screening lengths beyond the disc (``box_sensitivity`` tests the truncation).
 The forcing is then ``dt f = H e``.
@@ -266,7 +267,7 @@ class DiscIBM:
         need = (max(xc - reach, x0[0]), min(xc + reach, x1[-1]),
                 max(yc - reach, y0[0]), min(yc + reach, y1[-1]))
         if bs is None or not bs.covers(need):
-            # a little slack, so that the box (and its LU) lives for many steps
+            # a little slack, so that the box lives for many steps
             pad = 2.0 * self._cell_near(xc, yc)
             ib = self._range(x0, x1, need[0] - pad, need[1] + pad)
             jb = self._range(y0, y1, need[2] - pad, need[3] + pad)
@@ -394,8 +395,9 @@ class _BoxSolver:
 
     Ordered with the shorter box dimension inside, it is a band matrix of half-bandwidth
     ``min(nbx, nby)``, factorized by LAPACK's banded Cholesky (``dpbtrf``): no pivoting, and
-    a quarter of the work of the banded LU of ``M`` (whose partial pivoting doubles the
-    upper bandwidth; measured 0.63 ms against 1.07 ms at 2 296 unknowns, half-bandwidth 41).
+    half the work of the banded LU of ``M`` or less (partial pivoting doubles its upper
+    bandwidth; measured 0.63 ms against 1.07 ms at 2 296 unknowns, half-bandwidth 41, and
+    3.3 ms against 5.7 ms at 7 672 unknowns, half-bandwidth 56).
     ``reference_solve`` solves ``M e`` as written (sparse LU): the tests compare the two.
     The factorization is reused while ``phi`` and ``c`` are unchanged (steady solves).
     """

@@ -402,7 +402,12 @@ class _BoxSolver:
     The factorization is reused while ``phi`` and ``c`` are unchanged (steady solves).
     """
 
-    SOLID = 1.0 - 1e-12  # phi above this: e = r (the row's fluid part is below round-off)
+    # phi >= SOLID: e = r, the row eliminated. Exactly 1 (the clipped fraction of a cell
+    # inside the disc; round-off leaves others at 1 - 1e-12 and so on): a threshold below 1
+    # made the treatment of those cells jump under a one-ulp perturbation of the inputs
+    # (measured: 10x the round-off amplification of the hard-cases study), while
+    # 1 / (1 - phi) <= 1e16 is a harmless diagonal for the Cholesky factorization.
+    SOLID = 1.0
 
     def __init__(self, ib: slice, jb: slice, tri_x, tri_y, bounds, weights=None):
         self.ib, self.jb = ib, jb

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from core.body import BodyState, RigidDisc
@@ -133,6 +133,7 @@ def test_from_scene_starts_a_contact_when_released_inside_it():
 
 @given(v_c=st.floats(0.01, 3.0), alpha=st.floats(0.3, 12.0), logE=st.floats(7.0, 11.5),
        n_c=st.integers(3, 120))
+@example(v_c=0.01, alpha=0.3, logE=10.922986935990329, n_c=61)  # overlap 5e-9 m (CI find)
 @settings(max_examples=50, deadline=None)
 def test_dry_contact_conserves_energy(v_c, alpha, logE, n_c):
     """No damping, no external force: kinetic + spring energy is constant at every step
@@ -147,11 +148,16 @@ def test_dry_contact_conserves_energy(v_c, alpha, logE, n_c):
     s, states = _march(b, s, dt)
     k = b.events[0].k_n
     e0 = 0.5 * m * v_c**2
+    # the overlap d = y - y_th is carried in the absolute position y: each step rounds it
+    # by ulp(y) ~ eps y_th, relative eps y_th / d_max with d_max = v_c / omega (measured:
+    # 5e-9 m for a slow, stiff contact, 4e-11 per step, 1.6e-10 after 61 steps)
+    d_max = v_c / math.sqrt(k / m)
+    tol = 1e-11 + 4 * n_c * np.finfo(float).eps * y_th / d_max
     for q in states:
         if q.in_contact:
             e = 0.5 * m * q.v**2 + 0.5 * k * (q.y - y_th) ** 2
-            assert e == pytest.approx(e0, rel=1e-11)
-    assert b.events[1].v == pytest.approx(v_c, rel=1e-11)
+            assert e == pytest.approx(e0, rel=2 * tol)
+    assert b.events[1].v == pytest.approx(v_c, rel=tol)
     assert (b.events[1].t - b.events[0].t) == pytest.approx(tau, rel=1e-11)
 
 

@@ -406,7 +406,10 @@ def test_command_line_report_and_run(fakes, dirs, monkeypatch, tmp_path, capsys)
     monkeypatch.setattr(report_mod, "discover", lambda: {
         **fakes, "fake-threshold": with_params(fakes["fake-threshold"], x=0.9)})
     assert main([*args, "--cases", "fake-threshold"]) == 1  # failed, report still written
-    res = json.loads((dirs["reports_dir"] / "v0.1.0" / "results.json").read_text())
+    from verification.provenance import package_version  # the CLI uses the real one
+
+    res = json.loads((dirs["reports_dir"] / f"v{package_version()}" / "results.json")
+                     .read_text())
     assert res["cases"]["fake-threshold"]["passed"] is False
     assert res["cases"]["fake-conv"]["status"] == "kept"
 

@@ -27,8 +27,8 @@ moves a little between rounds (a fraction of a cell).
 breakdown per step from ``sim.fluid.timings`` (CPU time), accumulated over the timed
 rounds only (``elliptic_s_per_step``: the three fast-diagonalization solves alone;
 ``hook_s_per_step``: the IBM forcing, of which ``ibm_box_solves_s_per_step`` are its
-banded Cholesky factorizations and solves; ``explicit`` (advection fused in, so
-``advection`` is 0), ``projection_other``; ``body_and_driver``: the rest of the step,
+banded Cholesky factorizations and solves; ``explicit`` (advection fused in),
+``projection_other``; ``body_and_driver``: the rest of the step,
 body, contact, time-step choice and checks), ``elliptic_share`` and ``ibm_share`` of the
 mean wall time of a step (``step_mean_s``; ``step_mean_cpu_s`` is its CPU time);
 ``step_over_global_elliptic`` (CPU step / the three global solves) and
@@ -109,7 +109,7 @@ def run(benchmark, sim: Simulation, rounds: int, family: str, cpd: int, **extra)
     t_after = sim.fluid.timings.as_dict()
     n = t_after["n_steps"] - t_before["n_steps"]
     per = {k: (t_after[k] - t_before[k]) / n for k in
-           ("elliptic", "advection", "explicit", "hook", "projection_other")}
+           ("elliptic", "explicit", "hook", "projection_other")}
     mean_step = float(np.mean(wall))
     mean_cpu = float(np.mean(cpu))
     box = (sim.ibm.box_solve_time - box0) / n  # the IBM's banded Cholesky calls (CPU)
@@ -119,7 +119,7 @@ def run(benchmark, sim: Simulation, rounds: int, family: str, cpd: int, **extra)
         "nx": g.x.n, "ny": g.y.n, "n_cells": g.n_cells, "timed_steps": n,
         "step_mean_s": mean_step, "step_mean_cpu_s": float(np.mean(cpu)),
         "elliptic_s_per_step": per["elliptic"], "hook_s_per_step": per["hook"],
-        "advection_s_per_step": per["advection"], "explicit_s_per_step": per["explicit"],
+        "explicit_s_per_step": per["explicit"],
         "projection_other_s_per_step": per["projection_other"],
         "body_and_driver_s_per_step": mean_step - sum(per.values()),
         "elliptic_share": per["elliptic"] / mean_step,

@@ -209,6 +209,7 @@ class FastDiagonalization(EllipticSolver):
             Eigen1D.of(op_x) if self.mode in ("x", "both") else None)
         self.eig_y = eig_y if eig_y is not None else (
             Eigen1D.of(op_y) if self.mode in ("y", "both") else None)
+        self._workspace: tuple[np.ndarray, ...] | None = None  # solve's intermediates
         self.set_coefficients(a, c)
 
     def set_coefficients(self, a: float, c: float) -> None:
@@ -269,7 +270,7 @@ class FastDiagonalization(EllipticSolver):
         return out
 
     def _work(self, shape):
-        w = getattr(self, "_workspace", None)
+        w = self._workspace
         if w is None or w[0].shape != shape:
             w = tuple(np.empty(shape) for _ in range(3))
             self._workspace = w

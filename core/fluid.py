@@ -81,13 +81,11 @@ class StepTimings:
     """CPU time spent per part of the step (seconds, accumulated).
 
     ``elliptic``: the three fast-diagonalization calls alone; ``explicit``: the predictor's
-    right-hand side, advection included (one fused kernel per component, so ``advection``
-    stays 0 unless a subclass times it apart), and the update and boundary fills around the
-    predictor solve; ``hook``: the immersed boundary; ``projection_other``: divergence,
-    correction, pressure update and fills."""
+    right-hand side, advection included (one fused kernel per component), and the update
+    and boundary fills around the predictor solve; ``hook``: the immersed boundary;
+    ``projection_other``: divergence, correction, pressure update and fills."""
 
     elliptic: float = 0.0
-    advection: float = 0.0
     explicit: float = 0.0
     hook: float = 0.0
     projection_other: float = 0.0
@@ -96,7 +94,7 @@ class StepTimings:
     extra: dict[str, float] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, float]:
-        d = {k: getattr(self, k) for k in ("elliptic", "advection", "explicit", "hook",
+        d = {k: getattr(self, k) for k in ("elliptic", "explicit", "hook",
                                            "projection_other", "n_solves", "n_steps")}
         d.update(self.extra)
         return d
@@ -179,6 +177,8 @@ class FluidSolver:
         else:
             w = dt / s.dt_prev
             ca, cb = 1.0 + 0.5 * w, 0.5 * w
+        # the new advection (kept for the next step's AB2); without advection the kernel
+        # never writes it, and any array of the shape stands in
         adv_u = np.zeros_like(s.u) if advect else self._rhs_u
         adv_v = np.zeros_like(s.v) if advect else self._rhs_v
         rhs_u, rhs_v = self._rhs_u, self._rhs_v
@@ -186,7 +186,7 @@ class FluidSolver:
         self._rhs.v(s.u, s.v, s.p, s.adv_v, self.nu, ca, cb, dt, advect, adv_v, rhs_v)
         if advect:
             s.adv_u, s.adv_v = adv_u, adv_v
-        t1 = t2 = clock()
+        t1 = clock()
         if self.forcing is not None:
             fu, fv = self.forcing(s.t + 0.5 * dt)
             rhs_u += dt * fu
@@ -222,8 +222,7 @@ class FluidSolver:
         s.dt_prev = dt
         if T is not None:
             t8 = clock()
-            T.explicit += (t1 - t0) + (t3 - t2) + (t4a - t4)
-            T.advection += t2 - t1
+            T.explicit += (t1 - t0) + (t3 - t1) + (t4a - t4)
             T.elliptic += (t4 - t3) + (t7 - t6)
             T.hook += t5 - t4a
             T.projection_other += (t6 - t5) + (t8 - t7)

@@ -207,7 +207,7 @@ class DiscIBM:
         return self._cache
 
     @staticmethod
-    def _fraction(bx, by, i: slice, j: slice, xc: float, yc: float, R: float | None = None):
+    def _fraction(bx, by, i: slice, j: slice, xc: float, yc: float, R: float):
         (x0, x1), (y0, y1) = bx, by
         if i.stop <= i.start or j.stop <= j.start:
             return np.zeros((max(i.stop - i.start, 0), max(j.stop - j.start, 0)))
@@ -409,7 +409,7 @@ class _BoxSolver:
     # 1 / (1 - phi) <= 1e16 is a harmless diagonal for the Cholesky factorization.
     SOLID = 1.0
 
-    def __init__(self, ib: slice, jb: slice, tri_x, tri_y, bounds, weights=None):
+    def __init__(self, ib: slice, jb: slice, tri_x, tri_y, bounds, weights):
         self.ib, self.jb = ib, jb
         nbx, nby = ib.stop - ib.start, jb.stop - jb.start
         self.shape = (nbx, nby)
@@ -424,9 +424,8 @@ class _BoxSolver:
         self.dV = np.outer(x1[ib] - x0[ib], y1[jb] - y0[jb])
         self.box = (x0[ib.start], x1[ib.stop - 1], y0[jb.start], y1[jb.stop - 1])
         self.Kdiag = self.tx[1][:, None] + self.ty[1][None, :]
-        # the weights W of K = W^-1 S (the operators' own; default: the control volumes)
-        wx, wy = (x1 - x0, y1 - y0) if weights is None else weights
-        wx, wy = np.asarray(wx, float)[ib], np.asarray(wy, float)[jb]
+        # the weights W of K = W^-1 S (the operators' own)
+        wx, wy = (np.asarray(w, float)[s] for w, s in zip(weights, (ib, jb), strict=True))
         self.V = np.outer(wx, wy)
         # symmetric couplings of V K: (i, j)-(i+1, j) and (i, j)-(i, j+1); 0 at the box edge
         self.Sx = np.outer(self.tx[2] * wx, wy)
@@ -452,8 +451,9 @@ class _BoxSolver:
         return Ke
 
     def _system(self, phi: np.ndarray, c: float):
-        """The SPD system's diagonal, couplings (zero where a solid unknown is involved)
-        and the per-unknown right-hand-side factor, on the box."""
+        """The SPD system on the box: the solid mask, the diagonal, the couplings of V K
+        (as for fluid rows: ``_factor`` zeroes those of solid unknowns, ``solve`` moves them
+        to the right-hand side) and the per-unknown right-hand-side factor."""
         solid = phi >= self.SOLID
         fluid_part = np.where(solid, 1.0, 1.0 - phi)
         hd = 1.0 - c * self.Kdiag

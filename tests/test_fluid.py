@@ -125,15 +125,24 @@ def test_inviscid_energy_does_not_grow_beyond_the_time_error(bcs, psi):
 # --- Stokes mode -----------------------------------------------------------------------------
 
 
-def test_stokes_mode_skips_advection():
+def test_stokes_mode_skips_advection(monkeypatch):
+    from core import fused
+
     grid = Grid(mapped(16, ("symmetry", "wall"), 0.3), mapped(12, ("wall", "wall"), -0.3))
+    calls = []
 
     def go(advection, poison):
         solver = FluidSolver(grid, 0.05, Boundaries(grid, {"top": 1.0}), advection=advection)
-        if poison:
-            def boom(u, v):
-                raise AssertionError("advection evaluated in Stokes mode")
-            solver.advection_terms = boom
+        if poison:  # the fused predictor kernels must be asked for no advection
+            for name in ("_predictor_rhs_u", "_predictor_rhs_v"):
+                kernel = getattr(fused, name)
+
+                def checked(*args, _kernel=kernel):
+                    calls.append(args[8])  # the advect flag
+                    if args[8]:
+                        raise AssertionError("advection evaluated in Stokes mode")
+                    return _kernel(*args)
+                monkeypatch.setattr(fused, name, checked)
         s = stream_state(grid, box_psi)
         solver.fill(s)
         for _ in range(5):
@@ -141,11 +150,13 @@ def test_stokes_mode_skips_advection():
         return s
 
     a, b = go(False, False), go(False, True)
+    assert calls == [False] * 10  # both components, five steps
     np.testing.assert_array_equal(a.u, b.u)
     np.testing.assert_array_equal(a.v, b.v)
     np.testing.assert_array_equal(a.p, b.p)
     assert a.adv_u is None and a.adv_v is None
     # control: with advection the answer differs (the flow is nonlinear enough to matter)
+    monkeypatch.undo()
     c = go(True, False)
     assert np.max(np.abs(c.u - a.u)) > 1e-3 * np.max(np.abs(a.u))
 

@@ -123,18 +123,21 @@ def run(ctx):
                ["min gap / R", res["min_gap_over_R"], f"cut-off eta = {eta}"],
                ["steps", res["steps"], ""],
                ["wall time (s)", wall, f"CPU {cpu:.1f} s"]])
-    other = cpu - fd - T["hook"] - T["advection"]
+    box = T["ibm_box_solves"]
+    other = cpu - fd - T["hook"]
     ctx.table("T-SEED-2", "Where a step's time goes (CPU time of the process, whole run)",
               ["part", "seconds", "per step (ms)", "share"],
               [[name, sec, 1e3 * sec / res["steps"], sec / cpu] for name, sec in
                (("global elliptic solves (fast diagonalization, 3 per step)", fd),
-                ("immersed boundary (local implicit solve, force)", T["hook"]),
-                ("advection", T["advection"]),
-                ("everything else", other))])
-    ctx.note(f"The immersed boundary's local implicit solve is itself an elliptic solve (a "
-             f"penalized Helmholtz problem in a box around the disc): counted with the global "
-             f"solves, elliptic work is {100 * (fd + T['hook']) / cpu:.0f} % of the step's CPU "
-             f"time; the global solves alone {100 * fd / cpu:.0f} %.")
+                ("immersed boundary: banded Cholesky of its box (u and v)", box),
+                ("immersed boundary: fractions, assembly, force", T["hook"] - box),
+                ("everything else (predictor with advection, projection, body, driver)",
+                 other))])
+    ctx.note(f"The immersed boundary's box solve is itself an elliptic solve (the implicit "
+             f"viscous operator blended with the solid fractions): counted with the global "
+             f"solves, elliptic work is {100 * (fd + box) / cpu:.0f} % of the run's CPU time "
+             f"(step / elliptic = {cpu / (fd + box):.2f}, imports and setup included); the "
+             f"global solves alone {100 * fd / cpu:.0f} %.")
 
     ser = sim.series_arrays()
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.6))

@@ -196,8 +196,11 @@ class Simulation:
             if speed > 0:
                 lim.append(st.body_cfl * h / speed)
             a = abs(b.buoyant_weight) / b.mass
-            if a > 0:  # from rest: the distance fallen in one step stays a fraction of h
-                lim.append(math.sqrt(2.0 * st.body_cfl * h / a))
+            if a > 0:  # from rest: the distance fallen in one step stays a fraction of h;
+                # the fluid it drags along then moves ~2x as far (first-step CFL 0.97-1.07
+                # at body_cfl 0.25), so a lower CFL target lowers that fraction too (at the
+                # default CFL 0.5 it does not: the seed's runs are unchanged)
+                lim.append(math.sqrt(2.0 * min(st.body_cfl, 0.5 * st.cfl) * h / a))
             c = b.contact
             if c is not None:
                 gap = c.gap(s.y, b.radius)

@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from core import models as M
 from verification import rebound_study as RS
@@ -269,3 +271,32 @@ def test_approach_split_separates_film_and_outer_loss(tmp_path):
     assert ctx.metrics["outer_loss_max"] == pytest.approx(0.1, rel=1e-12)
     rows = (tmp_path / "tables" / "T-REB-3.csv").read_text().strip().splitlines()
     assert len(rows) == 2  # header + the rigid run
+
+
+# ------------------------------------------------------------------ level uncertainty
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(min_value=0.5, max_value=2.0, allow_nan=False),
+       st.floats(min_value=-1.0, max_value=1.0, allow_nan=False).filter(lambda c: abs(c) > 1e-3),
+       st.floats(min_value=1.0, max_value=3.0, allow_nan=False))
+def test_level_uncertainty_of_an_exact_power_law(exact, coef, p):
+    """phi(h) = exact + C h^p on h = 0.04, 0.02, 0.01: Richardson extrapolation is exact, so
+    the middle level's GCI band is Fs times its error and the coarsest level's Richardson
+    estimate is Fs times its error (Fs = 1.25)."""
+    h = [0.04, 0.02, 0.01]
+    phi = [exact + coef * x**p for x in h]
+    u_mid, how_mid = RS.level_uncertainty(phi, h, 1)
+    u_coarse, how_coarse = RS.level_uncertainty(phi, h, 0)
+    assert (how_mid, how_coarse) == ("GCI", "Richardson")
+    assert u_mid == pytest.approx(1.25 * abs(phi[1] - exact), rel=1e-6)
+    assert u_coarse == pytest.approx(1.25 * abs(phi[0] - exact), rel=1e-6)
+
+
+def test_level_uncertainty_falls_back_to_the_spread():
+    h = [0.04, 0.02, 0.01]
+    assert RS.level_uncertainty([1.0, 1.1, 1.05], h, 1) == (pytest.approx(0.1), "spread")
+    assert RS.level_uncertainty([1.0, 1.01, 1.05], h, 0) == (pytest.approx(0.05), "spread")
+    u, how = RS.level_uncertainty([1.0, math.nan, 1.05], h, 1)
+    assert math.isnan(u) and how == "spread"
+    with pytest.raises(ValueError, match="level"):
+        RS.level_uncertainty([1.0, 1.1, 1.15], h, 2)

@@ -277,3 +277,31 @@ def _env() -> dict:
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     return env
+
+
+@pytest.mark.parametrize("cfl", [0.125, 0.05])
+def test_small_cfl_target_from_rest_is_not_a_blow_up(cfl):
+    """From rest the body's fall sets the first dt, and the fluid it drags along moves about
+    twice as far (first-step CFL 0.49 on this scene, 0.97-1.07 on the seed's scenes at body
+    CFL 0.25): with a target below 1/CFL_RUNAWAY of that the first step was stopped as a
+    "runaway" (the seed's scene at CFL 0.125). The fall in the first step is now limited by
+    the CFL target too: the first CFL stays within 3x the target, the run goes on, and the
+    dt control brings the CFL to the target."""
+    sim = Simulation.from_scene(SMALL.with_overrides(**{"run.cfl": cfl}))
+    cfls = []
+    for _ in range(40):
+        dt = sim.step()
+        cfls.append(sim._cfl_rate() * dt)
+    assert cfls[0] < 3.0 * cfl
+    assert max(cfls) < 3.0 * cfl
+    assert cfls[-1] <= 1.05 * cfl
+
+
+def test_default_cfl_first_step_is_the_body_limit():
+    """At the default CFL 0.5 the first dt is the body's from-rest limit sqrt(2 body_cfl h /
+    a), as before the CFL target entered it: the seed's runs do not change."""
+    sim = Simulation.from_scene(SMALL)
+    b = sim.body
+    assert sim.settings.cfl == 0.5 and sim.settings.body_cfl == 0.25
+    expect = math.sqrt(2.0 * 0.25 * sim._local_spacing() * b.mass / abs(b.buoyant_weight))
+    assert sim.choose_dt() == expect

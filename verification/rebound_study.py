@@ -592,6 +592,28 @@ def grid_values(res: Mapping[str, Any]) -> dict[str, float]:
     return v
 
 
+def level_uncertainty(values: Sequence[float], h: Sequence[float], level: int
+                      ) -> tuple[float, str]:
+    """Absolute numerical uncertainty of ``values[level]`` from three levels (coarsest first,
+    spacings ``h``, refinement ratio constant or not): for the middle level (``level = 1``)
+    Celik's GCI_23 band ``GCI_23 |phi_2|``; for the coarsest (``level = 0``) ``Fs |phi_3 -
+    phi_ext21|`` with the finer two's Richardson value; either only when the levels converge
+    monotonically, else (and for NaN) the spread of the three levels. Returns (value, how)."""
+    from verification.convergence import gci
+
+    if level not in (0, 1):
+        raise ValueError(f"level must be 0 (coarsest) or 1 (middle); got {level!r}")
+    v = [float(x) for x in values]
+    if not all(math.isfinite(x) for x in v):
+        return math.nan, "spread"
+    res = gci(v[::-1], h=list(h)[::-1])
+    if res.convergence != "monotonic":
+        return float(np.ptp(v)), "spread"
+    if level == 1:
+        return res.gci_coarse * abs(v[1]), "GCI"
+    return res.safety_factor * abs(v[0] - res.phi_ext21), "Richardson"
+
+
 def grid_study(p: Mapping[str, Any], ctx: Any = None) -> GridStudy:
     from verification.convergence import gci
 

@@ -51,8 +51,19 @@ the deviation within the seed's stated regime of interest (St 10 to 100); in the
 tier one rigid point at St ~ 500 is re-run on the seed's grid (``high_st_check``) to show
 whether the quick grid's deviation there is a resolution artefact.
 
+T-REB-4 compares the rigid runs with the seed's approach model plus the wall's
+potential-flow added mass (``core/added_mass.py``: ``C`` from 1 far away to ``pi^2/3 - 1`` at
+contact), ``e_AM``, and reports ``max_dev_e_added_mass_rigid`` and the share of the deficit
+below ``e_RB`` that the added mass accounts for. T-REB-5 re-runs the worst ``|e - e_RB|``
+point on the grid study's three grids (the sweep's in the middle) and with the time step
+halved and quartered; the criterion ``e_rb_deviation_not_numerical`` asks that the worst
+deviation exceed the 0.05 tolerance by more than twice that point's numerical uncertainty
+(grid GCI plus time-step Richardson estimate): when ``max_dev_e_rb_rigid`` fails and this
+passes, the solver disagrees with ``e_RB``; the failure stays a failure.
+
 Tables: T-REB-1 (every run), T-REB-2 (St_c estimates vs the seed's model), T-REB-3
-(approach loss split). Figures:
+(approach loss split), T-REB-4 (e_RB and e_AM), T-REB-5 (numerics at the worst point).
+Figures:
 ``reb_vc_vt`` (Fig. 8a), ``reb_vr_vc`` (Fig. 8b), ``reb_e_eta`` (Fig. 9a), ``reb_e_alpha``
 (Fig. 9b), ``reb_contact_time`` (Fig. 10b).
 
@@ -63,7 +74,9 @@ St_c misses its 15 %, the 3 grid-study levels (26 s CPU, then cached for
 the seed's resolution, 100-170 s CPU each at eta = 0.01 (141 000 cells, 6 500-9 200 steps),
 more at eta = 0.1 (wider neck band: 144 x 1473 cells): about 3 CPU hours, i.e. ~1.5 h on 2
 idle cores, 4-6 h on this shared machine, or the slowest run (~5-10 min) on 65 dask
-workers.
+workers. T-REB-5 adds 5 runs of the worst point: quick 1.4 / 4.3 / 20 s CPU on the three
+grids and 7.7 / 15 s at dt / 2, dt / 4; full (St ~ 333) 15 / 86 / 737 s and 166 / ~330 s,
+about 12 min on top when the finest grid runs beside the sweep.
 """
 
 from __future__ import annotations
@@ -72,6 +85,7 @@ import math
 
 import numpy as np
 
+from core import added_mass as AM
 from core import models as M
 from verification import rebound_study as RS
 from verification.case import register
@@ -115,6 +129,7 @@ ORDER_TOL = 0.01
 MONO_TOL = 0.02
 SEED_ST_MAX = 100.0  # the seed's "regime of interest (Stokes number ranging between 10 and 100)"
 FILM_GAP = 0.1  # the thin film: gaps below 0.1 R (diagnostics' V_gap_0p1R)
+SHARE_MIN_DEFICIT = 0.02  # a share of a smaller deficit below e_RB is noise, not reported
 
 
 @register("rebound-st-sweep",
@@ -212,6 +227,10 @@ def run(ctx):
     in_range = [d for d, r in devs_seed if r.St <= SEED_ST_MAX]
     ctx.metric("max_dev_e_rb_rigid_st_le_100", max(in_range) if in_range else math.nan)
     _approach_split(ctx, ok, est)
+    rho = base.body.density / base.fluid.density
+    _added_mass_model(ctx, ok, est, rho)
+    if devs_seed:
+        _numerics_at_worst(ctx, p, base, wr, worst, est[wr.eta], rho)
     if p.get("high_st_check"):
         _high_st_check(ctx, p["high_st_check"], est, ok)
 
@@ -273,7 +292,7 @@ def run(ctx):
                      f"eta {r.eta:g}, alpha {r.alpha:g}, target St {r.target_st:g}: "
                      f"{r.status} ({r.message[:120]})" for r in bad))
     _notes(ctx, ok, est, cost, p)
-    _figures(ctx, ok, est)
+    _figures(ctx, ok, est, rho)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -395,6 +414,145 @@ def _approach_split(ctx, ok, est):
         "misses at large St.")
 
 
+def _e_am(St: float, eta: float, rho: float) -> float:
+    """e of a rigid contact with the approach of ``core.added_mass`` (the seed's lubrication
+    force from far away, plus the wall's added mass): ``V_c/V_t`` of that model."""
+    return AM.approach_vc_over_vt(St, eta, rho)
+
+
+def _added_mass_model(ctx, ok, est, rho):
+    """T-REB-4: the rigid runs against e_RB and against the same approach with the wall's
+    potential-flow added mass (``core/added_mass.py``): how much of e_RB's misfit is the
+    inertia of the fluid the closing gap pushes out."""
+    rows, devs, devs_vc, shares = [], [], [], []
+    for r in sorted(ok, key=lambda r: (r.eta, r.alpha, r.St)):
+        s = est.get(r.eta)
+        if r.alpha > 1.0 or not r.rebounded or s is None or not math.isfinite(r.Vc_over_Vt):
+            continue
+        seed = float(M.vc_over_vt(r.St, s.model))
+        am = _e_am(r.St, r.eta, rho)
+        deficit = seed - r.Vc_over_Vt
+        share = (seed - am) / deficit if deficit > SHARE_MIN_DEFICIT else math.nan
+        rows.append([r.eta, r.alpha, r.St, r.Vc_over_Vt, seed, am, r.Vc_over_Vt - seed,
+                     r.Vc_over_Vt - am, share, r.e, r.e - seed, r.e - am])
+        if r.St >= 2.0 * s.model:
+            devs.append((abs(r.e - am), r))
+            devs_vc.append(abs(r.Vc_over_Vt - am))
+            shares.append((share, r))
+    if not rows:
+        return
+    ctx.table("T-REB-4", "Rigid rebounds (alpha <= 1) against the seed's approach model "
+              "(quasi-steady lubrication, constant added mass C_M = 1: V_c/V_t = e_RB = 1 - "
+              "St_c/St) and the same with the wall's potential-flow added mass C(zeta) (1 far "
+              f"away, pi^2/3 - 1 at contact; density ratio {rho:g}; core/added_mass.py); "
+              "'share' is the part of the DNS's deficit below the seed's model that the added "
+              f"mass accounts for (when that deficit exceeds {SHARE_MIN_DEFICIT:g}); e_RB and e_AM "
+              "assume a lossless contact",
+              ["eta", "alpha", "St", "V_c/V_t DNS", "V_c/V_t seed (= e_RB)",
+               "V_c/V_t with added mass (= e_AM)", "DNS - seed", "DNS - added mass",
+               "share of the deficit", "e", "e - e_RB", "e - e_AM"], rows)
+    if devs:
+        worst, wr = max(devs, key=lambda t: t[0])
+        ctx.metric("max_dev_e_added_mass_rigid", worst)
+        ctx.metric("max_dev_vc_added_mass_rigid", max(devs_vc))
+        hi = max(shares, key=lambda t: t[1].St)
+        ctx.metric("added_mass_share_at_max_st", hi[0])
+        worst_rb = max(abs(q[10]) for q in rows if q[2] >= 2.0 * est[q[0]].model)
+        inviscid = {eta: math.sqrt((rho + 1.0) / (rho + float(AM.wall_added_mass_coefficient(
+            eta)))) for eta in est}
+        ctx.note(
+            f"T-REB-4 (added mass): with the wall's potential-flow added mass in the seed's "
+            f"approach model, |e - e_AM| (alpha <= 1, St >= 2 St_c) is at most {worst:.3g} "
+            f"(eta = {wr.eta:g}, St = {wr.St:.4g}), against {worst_rb:.3g} for e_RB; "
+            f"|V_c/V_t - model| at most {max(devs_vc):.3g}. Without viscosity that model "
+            "conserves (1/2)(m + m_a) V^2: V_c/V_t -> " + ", ".join(
+                f"{v:.4g} at eta = {eta:g}" for eta, v in inviscid.items()) +
+            f" as St -> infinity, where e_RB -> 1. At the largest St ({hi[1].St:.4g}, eta = "
+            f"{hi[1].eta:g}) the added mass accounts for {hi[0]:.0%} of the DNS's deficit "
+            "below e_RB's approach. What is left is not in either model: the seed's model "
+            "also takes gravity and the unbounded drag as balanced all the way to the wall, "
+            "and the quasi-steady lubrication force ignores the film's own inertia.")
+
+
+def _numerics_at_worst(ctx, p, base, wr, worst, s, rho):
+    """T-REB-5: is the worst |e - e_RB| a numerical artefact? The same point on the grid
+    study's three grids (the sweep's resolution in the middle) and, on the sweep's grid, with
+    the time step halved and quartered (CFL target and steps per contact), viscosity fixed."""
+    gs = RS.GRID_STUDY[p["grid_tier"]]
+    spec = {"base": p["base"], "overrides": {"contact.eta": wr.eta, "contact.alpha": wr.alpha},
+            "target_stokes": wr.target_st, "levels": gs["levels"]}
+    g = RS.grid_study(spec, ctx)
+    mid = g.scenes[1]
+    factors = (2, 4)
+    dt_scenes = [mid.with_overrides(**{"run.cfl": mid.run.cfl / k,
+                                       "contact.steps_per_contact":
+                                           mid.contact.steps_per_contact * k})
+                 for k in factors]
+    dt_res, dt_info = RS.run_scenes(dt_scenes, ctx, desc="time-step levels")
+    e_rb = float(M.e_RB(wr.St, s.model))
+    rows = []
+    for i, (sc, r, inf) in enumerate(zip(g.scenes, g.results, g.info, strict=True)):
+        rows.append([f"grid level {i + 1}", sc.grid.cells_per_diameter, sc.grid.gap_cells,
+                     sc.run.cfl, sc.contact.steps_per_contact, RS._f(r.get("steps")),
+                     RS._f(r.get("St")), RS._f(r.get("Vc_over_Vt")), RS._f(r.get("e")),
+                     RS._f(r.get("e")) - float(M.e_RB(RS._f(r.get("St")), s.model)),
+                     RS._f(inf.get("cpu_time_s"))])
+    dt_vals = {"e": [g.values["e"][1]], "Vc_over_Vt": [g.values["Vc_over_Vt"][1]]}
+    for k, sc, r, inf in zip(factors, dt_scenes, dt_res, dt_info, strict=True):
+        rows.append([f"dt / {k}", sc.grid.cells_per_diameter, sc.grid.gap_cells, sc.run.cfl,
+                     sc.contact.steps_per_contact, RS._f(r.get("steps")),
+                     RS._f(r.get("St")), RS._f(r.get("Vc_over_Vt")), RS._f(r.get("e")),
+                     RS._f(r.get("e")) - float(M.e_RB(RS._f(r.get("St")), s.model)),
+                     RS._f(inf.get("cpu_time_s"))])
+        for q in dt_vals:
+            dt_vals[q].append(RS._f(r.get(q)))
+    # uncertainty of the sweep's level: the middle grid (Celik's GCI_23 band) and the
+    # coarsest time step (Fs |phi - phi_ext| with the two finer levels' Richardson value)
+    unc = {}
+    for label, vals, h, level in (("grid", g.values, g.h, 1),
+                                  ("dt", dt_vals, [1.0, 0.5, 0.25], 0)):
+        for q in ("e", "Vc_over_Vt"):
+            u, how = RS.level_uncertainty(vals[q], h, level)
+            unc[(label, q)] = (u, how)
+            rows.append([f"{label}: uncertainty of {q} at the sweep's level ({how})", "", "",
+                         "", "", "", "", u if q == "Vc_over_Vt" else "",
+                         u if q == "e" else "", "", ""])
+    ctx.table("T-REB-5", f"The worst |e - e_RB| point (eta = {wr.eta:g}, alpha = {wr.alpha:g}, "
+              f"target St {wr.target_st:g}) re-run on three grids (refinement ratio 2, the "
+              "sweep's resolution in the middle) and with the time step halved and quartered "
+              "on the sweep's grid (viscosity fixed); uncertainties are absolute, at the "
+              "sweep's level: GCI_23 of the grid levels (Celik et al. 2008), Fs |phi - "
+              "phi_ext| of the coarsest dt with the finer two's Richardson value (Fs = 1.25), "
+              "or the levels' spread when they do not converge monotonically",
+              ["run", "cells per D", "gap cells", "CFL", "steps per contact", "steps", "St",
+               "V_c/V_t", "e", "e - e_RB", "CPU time (s)"], rows)
+    u_e = unc[("grid", "e")][0] + unc[("dt", "e")][0]
+    same = abs(g.values["e"][1] - wr.e)
+    ctx.metric("worst_point_numerical_uncertainty_e", u_e)
+    ctx.metric("worst_point_grid_uncertainty_e", unc[("grid", "e")][0])
+    ctx.metric("worst_point_dt_uncertainty_e", unc[("dt", "e")][0])
+    ctx.metric("worst_point_dev_e_rb_finest_grid",
+               abs(g.values["e"][2] - float(M.e_RB(g.values["St"][2], s.model))))
+    ctx.metric("worst_point_rerun_minus_sweep_e", same)
+    excess = worst - E_RB_TOL
+    ctx.check_true(
+        "e_rb_deviation_not_numerical", math.isfinite(u_e) and excess > 2.0 * u_e,
+        f"the worst |e - e_RB| = {worst:.3g} exceeds the {E_RB_TOL:g} tolerance by "
+        f"{excess:.3g}, more than twice the point's numerical uncertainty {u_e:.2g} (grid "
+        f"{unc[('grid', 'e')][0]:.2g} by {unc[('grid', 'e')][1]}, time step "
+        f"{unc[('dt', 'e')][0]:.2g} by {unc[('dt', 'e')][1]}; T-REB-5): the failure of "
+        "max_dev_e_rb_rigid is the solver disagreeing with e_RB, not a resolution artefact")
+    ctx.note(
+        f"T-REB-5 (numerics at the worst point, eta = {wr.eta:g}, St = {wr.St:.4g}): e = "
+        + ", ".join(f"{x:.5g}" for x in g.values["e"]) + " on the three grids (coarse to "
+        f"fine), {', '.join(f'{x:.5g}' for x in dt_vals['e'][1:])} with dt / 2, dt / 4; "
+        f"V_c/V_t = " + ", ".join(f"{x:.4g}" for x in g.values["Vc_over_Vt"]) + " on the "
+        f"grids, against e_RB = {e_rb:.4g} and e_AM = {_e_am(wr.St, wr.eta, rho):.4g}. The "
+        "re-run of the sweep's own point (viscosity given instead of a target St) gives "
+        + ("the sweep's e bit for bit." if same == 0.0 else
+           f"e within {same:.2g} of the sweep's."))
+
+
 def _high_st_check(ctx, hc, est, ok):
     """One rigid high-St point on the seed's grid against the same point of the sweep."""
     eta, alpha = float(hc["eta"]), float(hc["alpha"])
@@ -446,7 +604,12 @@ def _notes(ctx, ok, est, cost, p):
              f"time summed over the 2 workers of this shared machine (scene: {p['base']}).")
 
 
-def _figures(ctx, ok, est):
+def _am_curve(st_lo: float, st_hi: float, eta: float, rho: float):
+    x = RS.st_grid(st_lo, st_hi, 80)
+    return x, [_e_am(q, eta, rho) for q in x]
+
+
+def _figures(ctx, ok, est, rho):
     import matplotlib.pyplot as plt
 
     alphas = sorted({r.alpha for r in ok if math.isclose(r.eta, 0.01)})
@@ -468,6 +631,8 @@ def _figures(ctx, ok, est):
         xf = RS.st_grid(s.finite_gap_threshold * 0.999, st_hi)
         ax.plot(xf, RS.finite_gap_vc(xf, eta), "--", color=col, lw=1,
                 label="finite start zeta0 = R")
+        ax.plot(*_am_curve(s.model, st_hi, eta, rho), "-.", color=col, lw=1,
+                label="with the wall's added mass")
         if math.isfinite(s.vc_fit.st_c):
             xm = RS.st_grid(s.vc_fit.st_c, st_hi)
             ax.plot(xm, M.vc_over_vt(xm, s.vc_fit.st_c), ":", color=col, lw=1,
@@ -509,6 +674,8 @@ def _figures(ctx, ok, est):
                        marker="+" if eta == 0.01 else "o", ls="")
         x = RS.st_grid(s.model * 0.999, st_hi)
         ax.plot(x, M.e_RB(x, s.model), "--", color=col, label=f"e_RB, St_c={s.model:.3g} (seed)")
+        ax.plot(*_am_curve(s.model, st_hi, eta, rho), "-.", color=col, lw=1,
+                label="e_AM: e_RB with the wall's added mass")
         if math.isfinite(s.best):
             xm = RS.st_grid(s.best, st_hi)
             ax.plot(xm, M.e_RB(xm, s.best), ":", color=col, lw=1,

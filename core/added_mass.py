@@ -1,0 +1,117 @@
+"""The added mass of a cylinder near a wall, and the seed's approach model with it.
+
+The seed's approach model (eq. motion) keeps the added mass constant, ``m* = (rho_p +
+C_M rho_f) pi R^2`` with ``C_M = 1`` (the unbounded cylinder), and only the quasi-steady
+lubrication force decelerates the body. In potential flow the added mass of a circular
+cylinder moving normal to a plane wall grows as the gap closes,
+
+    C(zeta) = 2 sinh^2(alpha) sum_{n >= 1} sinh^-2(n alpha) - 1,   cosh alpha = 1 + zeta/R,
+
+(the dipole at the centre and its images in the wall and in the circle, repeated: Milne-
+Thomson's circle theorem; ``tests/test_added_mass.py`` sums the image series directly), from
+``C = 1`` far away (``C - 1 ~ (R/d)^2 / 2``) to ``C = pi^2/3 - 1 = 2.290`` at contact. The
+fluid's kinetic energy ``(1/2) C rho_f pi R^2 V^2`` then rises as the body approaches at a
+given speed, so the body slows even without viscosity: with the lubrication force added,
+
+    d/dzeta [ (1/2) (m + m_a(zeta)) V^2 ] = -F_lub = mu f(zeta) |V|       (approach)
+
+(``m = rho_p pi R^2``, ``m_a = C rho_f pi R^2``, the lubrication work per unit descent on
+the right). Dimensionless as in ``core/ode_model.py`` (lengths by R, speeds by V_t, masses
+by ``m*`` with ``C_M = 1``): ``E = (1/2) M(h) u^2``, ``M = (rho_p/rho_f + C(h)) /
+(rho_p/rho_f + 1)``, ``dE/dh = c(h) u``, ``c = 2 f/(9 pi St)``. Without lubrication it
+conserves E: ``V_c/V_t = sqrt((rho_p/rho_f + 1)/(rho_p/rho_f + C(eta)))``, 0.947 at the
+seed's density ratio 8 and ``eta = 0.01``; with an infinite density ratio it is the seed's
+model exactly.
+
+This is a model the suite adds to read the DNS against (``rebound-st-sweep``), not one of
+the seed's: superposing the inviscid added mass and the quasi-steady lubrication force is
+the simplest account of the body's inertia near the wall, not an exact one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from core import models
+from core.ode_model import _FORCES, LUBRICATION_FORMS, _check_choice
+
+C_CONTACT = math.pi**2 / 3.0 - 1.0  # added-mass coefficient of a cylinder touching the wall
+_K_EXPLICIT = 50  # terms summed explicitly before the Euler-Maclaurin tail
+_H_FAR = 1e12  # "infinity" for the approach start (C - 1 ~ 5e-25, leading-order rest 2e-6/St)
+
+__all__ = ["C_CONTACT", "wall_added_mass_coefficient", "approach_vc_over_vt"]
+
+
+def _inv_sinh2(x: np.ndarray) -> np.ndarray:
+    """``1/sinh^2 x`` for ``x > 0`` without overflow: ``4 q/(1 - q)^2``, ``q = exp(-2x)``."""
+    q = np.exp(-2.0 * x)
+    return 4.0 * q / (-np.expm1(-2.0 * x)) ** 2
+
+
+def _coefficient(h: float) -> float:
+    if h == 0.0:
+        return C_CONTACT
+    a = math.log1p(h + math.sqrt(h * (2.0 + h)))  # acosh(1 + h) without cancellation
+    n = np.arange(1, _K_EXPLICIT)
+    head = float(np.sum(_inv_sinh2(n * a)))
+    # Euler-Maclaurin tail from K on, g(n) = sinh^-2(n a): int_K^inf g + g(K)/2 - g'(K)/12;
+    # the next term is ~ 2/(30 K^5) of the sum (7e-11 at K = 50) when a is small, and
+    # vanishes with exp(-2 K a) when it is not.
+    x = _K_EXPLICIT * a
+    g = float(_inv_sinh2(np.array(x)))
+    coth_minus_1 = 2.0 * math.exp(-2.0 * x) / -math.expm1(-2.0 * x)
+    dg = -2.0 * a * g / math.tanh(x)  # d/dn sinh^-2(n a) = -2 a coth(n a) sinh^-2(n a)
+    tail = coth_minus_1 / a + 0.5 * g - dg / 12.0
+    sinh2 = h * (2.0 + h)  # sinh^2(a) = cosh^2 - 1
+    return 2.0 * sinh2 * (head + tail) - 1.0
+
+
+def wall_added_mass_coefficient(gap_over_radius):
+    """Potential-flow added-mass coefficient ``C = m_a/(rho_f pi R^2)`` of a circular cylinder
+    moving normal to a plane wall at gap ``zeta`` (``gap_over_radius = zeta/R >= 0``): 1 far
+    away, ``pi^2/3 - 1`` at contact. Relative accuracy ~1e-10."""
+    h = models._arr("gap_over_radius", gap_over_radius, low=0.0, low_open=False)
+    return models._out(np.vectorize(_coefficient, otypes=[float])(h))
+
+
+def approach_vc_over_vt(St: float, eta: float, density_ratio: float, *,
+                        lubrication: str = "leading", zeta0: float = math.inf,
+                        added_mass: bool = True, rtol: float = 1e-10) -> float:
+    """``V_c/V_t`` of the approach ODE above with the wall's added mass (``added_mass=False``:
+    ``C = 1`` throughout, the seed's model), started at speed ``V_t`` at gap ``zeta0 R``
+    (default: far away, where the seed's closed form starts too). ``St = rho* D V_t/(9 mu)``
+    with ``rho* = rho_p + rho_f``; ``density_ratio = rho_p/rho_f``. 0 when the body stops
+    before the cut-off ``eta R``."""
+    St = float(models._arr("St", St, low=0.0))
+    eta = float(models._arr("eta", eta, low=0.0))
+    rho = float(models._arr("density_ratio", density_ratio, low=0.0))
+    _check_choice("lubrication", lubrication, LUBRICATION_FORMS)
+    z0 = float(zeta0) if zeta0 == math.inf else float(models._arr("zeta0", zeta0, low=eta))
+    if math.isinf(z0):
+        if lubrication != "leading":
+            raise ValueError("zeta0 must be finite with lubrication='jeffrey-onishi' (the 2D "
+                             "Stokes drag integrated from infinity diverges)")
+        z0 = _H_FAR
+    f = _FORCES[lubrication][0]
+    scale = 2.0 / (9.0 * math.pi * St)
+
+    def mass(h: float) -> float:
+        return (rho + (_coefficient(h) if added_mass else 1.0)) / (rho + 1.0)
+
+    def rhs(s, y):  # s = ln h, y = [E]: dE/ds = h c(h) u
+        h = math.exp(s)
+        u = math.sqrt(max(2.0 * y[0] / mass(h), 0.0))
+        return [h * scale * f(h) * u]
+
+    def stopped(s, y):
+        return y[0]
+    stopped.terminal, stopped.direction = True, -1
+
+    sol = solve_ivp(rhs, (math.log(z0), math.log(eta)), [0.5 * mass(z0)], method="DOP853",
+                    rtol=rtol, atol=1e-14, events=stopped)
+    if sol.status == 1 or sol.y[0, -1] <= 0.0:
+        return 0.0
+    return math.sqrt(2.0 * sol.y[0, -1] / mass(eta))

@@ -474,6 +474,11 @@ def _added_mass_model(ctx, ok, est, rho):
             "and the quasi-steady lubrication force ignores the film's own inertia.")
 
 
+def _dev_rb(e: float, St: float, st_c: float) -> float:
+    """``e - e_RB`` (nan for a run without a measured St)."""
+    return e - float(M.e_RB(St, st_c)) if math.isfinite(St) else math.nan
+
+
 def _numerics_at_worst(ctx, p, base, wr, worst, s, rho):
     """T-REB-5: is the worst |e - e_RB| a numerical artefact? The same point on the grid
     study's three grids (the sweep's resolution in the middle) and, on the sweep's grid, with
@@ -490,22 +495,21 @@ def _numerics_at_worst(ctx, p, base, wr, worst, s, rho):
                  for k in factors]
     dt_res, dt_info = RS.run_scenes(dt_scenes, ctx, desc="time-step levels")
     e_rb = float(M.e_RB(wr.St, s.model))
-    rows = []
-    for i, (sc, r, inf) in enumerate(zip(g.scenes, g.results, g.info, strict=True)):
-        rows.append([f"grid level {i + 1}", sc.grid.cells_per_diameter, sc.grid.gap_cells,
-                     sc.run.cfl, sc.contact.steps_per_contact, RS._f(r.get("steps")),
-                     RS._f(r.get("St")), RS._f(r.get("Vc_over_Vt")), RS._f(r.get("e")),
-                     RS._f(r.get("e")) - float(M.e_RB(RS._f(r.get("St")), s.model)),
-                     RS._f(inf.get("cpu_time_s"))])
-    dt_vals = {"e": [g.values["e"][1]], "Vc_over_Vt": [g.values["Vc_over_Vt"][1]]}
-    for k, sc, r, inf in zip(factors, dt_scenes, dt_res, dt_info, strict=True):
-        rows.append([f"dt / {k}", sc.grid.cells_per_diameter, sc.grid.gap_cells, sc.run.cfl,
-                     sc.contact.steps_per_contact, RS._f(r.get("steps")),
-                     RS._f(r.get("St")), RS._f(r.get("Vc_over_Vt")), RS._f(r.get("e")),
-                     RS._f(r.get("e")) - float(M.e_RB(RS._f(r.get("St")), s.model)),
-                     RS._f(inf.get("cpu_time_s"))])
-        for q in dt_vals:
-            dt_vals[q].append(RS._f(r.get(q)))
+
+    def row(label, sc, r, inf):
+        St = RS._f(r.get("St"))
+        return [label, sc.grid.cells_per_diameter, sc.grid.gap_cells, sc.run.cfl,
+                sc.contact.steps_per_contact, RS._f(r.get("steps")), St,
+                RS._f(r.get("Vc_over_Vt")), RS._f(r.get("e")),
+                _dev_rb(RS._f(r.get("e")), St, s.model),
+                RS._f(inf.get("cpu_time_s"))]
+
+    rows = [row(f"grid level {i + 1}", *t)
+            for i, t in enumerate(zip(g.scenes, g.results, g.info, strict=True))]
+    rows += [row(f"dt / {k}", *t) for k, *t in zip(factors, dt_scenes, dt_res, dt_info,
+                                                    strict=True)]
+    dt_vals = {q: [g.values[q][1], *(RS._f(r.get(q)) for r in dt_res)]
+               for q in ("e", "Vc_over_Vt")}
     # uncertainty of the sweep's level: the middle grid (Celik's GCI_23 band) and the
     # coarsest time step (Fs |phi - phi_ext| with the two finer levels' Richardson value)
     unc = {}
@@ -532,7 +536,7 @@ def _numerics_at_worst(ctx, p, base, wr, worst, s, rho):
     ctx.metric("worst_point_grid_uncertainty_e", unc[("grid", "e")][0])
     ctx.metric("worst_point_dt_uncertainty_e", unc[("dt", "e")][0])
     ctx.metric("worst_point_dev_e_rb_finest_grid",
-               abs(g.values["e"][2] - float(M.e_RB(g.values["St"][2], s.model))))
+               abs(_dev_rb(g.values["e"][2], g.values["St"][2], s.model)))
     ctx.metric("worst_point_rerun_minus_sweep_e", same)
     excess = worst - E_RB_TOL
     ctx.check_true(

@@ -81,6 +81,7 @@ about 12 min on top when the finest grid runs beside the sweep.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -230,7 +231,7 @@ def run(ctx):
     rho = base.body.density / base.fluid.density
     _added_mass_model(ctx, ok, est, rho)
     if devs_seed:
-        _numerics_at_worst(ctx, p, base, wr, worst, est[wr.eta], rho)
+        _numerics_at_worst(ctx, p, wr, worst, est[wr.eta], rho)
     if p.get("high_st_check"):
         _high_st_check(ctx, p["high_st_check"], est, ok)
 
@@ -303,12 +304,10 @@ def _disagreement(ctx, p, disagree):
     so its GCI_coarse band of the one-point St (1 - e) is the relative grid uncertainty of
     an St_c measured here."""
     g = RS.grid_study(RS.GRID_STUDY[p["grid_tier"]], ctx)
-    q = g.gci.get("stc_point")
     vals = g.values["stc_point"]
-    if q is not None and q.converged:
-        unc, how = q.gci_coarse, "GCI of the middle level"
-    else:  # no order measurable: the spread of the three levels, relative to the middle one
-        unc, how = float(np.ptp(vals)) / abs(vals[1]), "spread of the three levels"
+    u, how = RS.level_uncertainty(vals, g.h, 1)  # absolute; relative to the middle level:
+    unc = u / abs(vals[1])
+    how = {"GCI": "GCI of the middle level"}.get(how, "spread of the three levels")
     ctx.metric("grid_rel_uncertainty_stc", unc)
     for tag, _eta, s in disagree:
         off = (s.best - s.model) / s.model
@@ -424,7 +423,7 @@ def _added_mass_model(ctx, ok, est, rho):
     """T-REB-4: the rigid runs against e_RB and against the same approach with the wall's
     potential-flow added mass (``core/added_mass.py``): how much of e_RB's misfit is the
     inertia of the fluid the closing gap pushes out."""
-    rows, devs, devs_vc, shares = [], [], [], []
+    rows, devs, devs_rb, devs_vc, shares = [], [], [], [], []
     for r in sorted(ok, key=lambda r: (r.eta, r.alpha, r.St)):
         s = est.get(r.eta)
         if r.alpha > 1.0 or not r.rebounded or s is None or not math.isfinite(r.Vc_over_Vt):
@@ -437,6 +436,7 @@ def _added_mass_model(ctx, ok, est, rho):
                      r.Vc_over_Vt - am, share, r.e, r.e - seed, r.e - am])
         if r.St >= 2.0 * s.model:
             devs.append((abs(r.e - am), r))
+            devs_rb.append(abs(r.e - seed))
             devs_vc.append(abs(r.Vc_over_Vt - am))
             shares.append((share, r))
     if not rows:
@@ -457,13 +457,12 @@ def _added_mass_model(ctx, ok, est, rho):
         ctx.metric("max_dev_vc_added_mass_rigid", max(devs_vc))
         hi = max(shares, key=lambda t: t[1].St)
         ctx.metric("added_mass_share_at_max_st", hi[0])
-        worst_rb = max(abs(q[10]) for q in rows if q[2] >= 2.0 * est[q[0]].model)
         inviscid = {eta: math.sqrt((rho + 1.0) / (rho + float(AM.wall_added_mass_coefficient(
             eta)))) for eta in est}
         ctx.note(
             f"T-REB-4 (added mass): with the wall's potential-flow added mass in the seed's "
             f"approach model, |e - e_AM| (alpha <= 1, St >= 2 St_c) is at most {worst:.3g} "
-            f"(eta = {wr.eta:g}, St = {wr.St:.4g}), against {worst_rb:.3g} for e_RB; "
+            f"(eta = {wr.eta:g}, St = {wr.St:.4g}), against {max(devs_rb):.3g} for e_RB; "
             f"|V_c/V_t - model| at most {max(devs_vc):.3g}. Without viscosity that model "
             "conserves (1/2)(m + m_a) V^2: V_c/V_t -> " + ", ".join(
                 f"{v:.4g} at eta = {eta:g}" for eta, v in inviscid.items()) +
@@ -479,7 +478,7 @@ def _dev_rb(e: float, St: float, st_c: float) -> float:
     return e - float(M.e_RB(St, st_c)) if math.isfinite(St) else math.nan
 
 
-def _numerics_at_worst(ctx, p, base, wr, worst, s, rho):
+def _numerics_at_worst(ctx, p, wr, worst, s, rho):
     """T-REB-5: is the worst |e - e_RB| a numerical artefact? The same point on the grid
     study's three grids (the sweep's resolution in the middle) and, on the sweep's grid, with
     the time step halved and quartered (CFL target and steps per contact), viscosity fixed."""
@@ -608,7 +607,9 @@ def _notes(ctx, ok, est, cost, p):
              f"time summed over the 2 workers of this shared machine (scene: {p['base']}).")
 
 
+@functools.lru_cache(maxsize=8)
 def _am_curve(st_lo: float, st_hi: float, eta: float, rho: float):
+    """e_AM on 80 points (cached: Figs. 8a and 9a draw the same curve)."""
     x = RS.st_grid(st_lo, st_hi, 80)
     return x, [_e_am(q, eta, rho) for q in x]
 

@@ -121,28 +121,20 @@ def cache_path(cache_dir: Path | str, version: str, key: str) -> Path:
 # --- atomic files ----------------------------------------------------------------------------
 
 def atomic_write_text(path: Path | str, text: str) -> Path:
-    """Write ``text`` to a temporary sibling, fsync, and rename it over ``path``: a reader
-    sees the old file or the new one, never a part (os.replace is atomic on POSIX and
-    Windows when both are on the same file system, which a sibling guarantees)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{time.monotonic_ns()}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    """:func:`core.atomic.write_text` (a reader sees the old file or the new one, never a
+    part). Imported here, not at the top: importing ``core`` loads numba and sets the
+    thread limits, which a spawned worker must do after :func:`_init_worker`."""
+    from core import atomic
+
+    return atomic.write_text(path, text)
 
 
 def atomic_write_json(path: Path | str, obj: Any) -> Path:
-    # serialize first: a value that is not JSON-able must not leave a half-written file
-    return atomic_write_text(path, json.dumps(obj, indent=1, sort_keys=True,
-                                              default=_json_default) + "\n")
+    """:func:`core.atomic.write_json` with numpy values and paths made JSON-able; a value
+    that is not JSON-able raises before anything is written."""
+    from core import atomic
+
+    return atomic.write_json(path, obj, indent=1, default=_json_default)
 
 
 def _json_default(obj: Any) -> Any:

@@ -6,11 +6,15 @@
 
     python -m verification sweep  SPEC.toml [--scheduler tcp://host:port] [--workers N]
                                   [--out DIR] [--fresh] [--cache-dir .cache/sweeps]
+                                  [--no-workers-timeout 60]
 
 ``run`` writes results.json only. ``report`` builds the versioned report (see
 verification/REPORT.md). Both exit non-zero if a case they ran failed; the report is
 written anyway. ``sweep`` runs a user-defined sweep (verification/SWEEPS.md) and writes
-DIR/sweep.json and DIR/sweep.csv; it exits 1 if a run raised, 2 for an invalid spec.
+DIR/sweep.json and DIR/sweep.csv; it exits 0 when every point has a record (its summary
+names the points that are no physical result: incomplete, interrupted), 1 if a run raised,
+2 for an invalid spec, scheduler address or output/cache folder (before any run), 3 when
+a dask cluster had no worker for --no-workers-timeout seconds, 130 when interrupted.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from collections import Counter
 from pathlib import Path
 
 from verification.runner import run_cases
@@ -66,6 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     sw.add_argument("--cache-dir", default=None,
                     help="result cache (default: .cache/sweeps in the checkout, not in git)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sw.add_argument("--no-workers-timeout", type=float, default=None, metavar="SECONDS",
+                    help="with --scheduler: stop (exit 3) after this long without any "
+                         "worker; 0: wait forever (default: 60)")
     args = ap.parse_args(argv)
 
     if args.command == "run":
@@ -98,11 +106,35 @@ def main(argv: list[str] | None = None) -> int:
     return 2
 
 
+def _folder_error(spec, args: argparse.Namespace, cache_dir: Path) -> str | None:
+    """The message for an output or cache folder that cannot be written (checked before
+    any run: the runs would be lost, or fail at their first cache entry)."""
+    from verification import sweep
+
+    out = (f"--out {args.out}", "give another folder with --out") if args.out else \
+        (f"[output] dir {spec.out_dir} (of {spec.source})",
+         "set another [output] dir or give --out DIR")
+    where = [(args.out or spec.out_dir, *out)]
+    cache = f"--cache-dir {args.cache_dir}" if args.cache_dir else f"the cache {cache_dir}"
+    where.append((cache_dir, cache, "give another folder with --cache-dir"))
+    for path, name, fix in where:
+        why = sweep.unwritable_folder(path)
+        if why is not None:
+            return f"error: {name}: {why}; {fix} (a folder that is missing is created)"
+    return None
+
+
 def _sweep(args: argparse.Namespace) -> int:
     from verification import sweep
 
     if args.workers is not None and args.workers < 1:
         print("error: --workers must be >= 1", file=sys.stderr)
+        return 2
+    timeout = sweep.NO_WORKERS_TIMEOUT if args.no_workers_timeout is None \
+        else args.no_workers_timeout
+    if not timeout >= 0:  # NaN too
+        print(f"error: --no-workers-timeout {args.no_workers_timeout:g}: expected seconds "
+              ">= 0 (0: wait for workers forever)", file=sys.stderr)
         return 2
     try:
         spec = sweep.load_spec(args.spec)
@@ -110,6 +142,10 @@ def _sweep(args: argparse.Namespace) -> int:
         print(exc, file=sys.stderr)
         return 2
     cache_dir = Path(args.cache_dir) if args.cache_dir else sweep.CACHE_ROOT
+    message = _folder_error(spec, args, cache_dir)
+    if message is not None:
+        print(message, file=sys.stderr)
+        return 2
 
     def terminate(signum, frame):  # SIGTERM like Ctrl-C: the local workers are stopped too
         raise KeyboardInterrupt
@@ -118,7 +154,12 @@ def _sweep(args: argparse.Namespace) -> int:
     try:
         res, folder = sweep.run_spec(spec, scheduler=args.scheduler, workers=args.workers,
                                      out_dir=args.out, cache_dir=cache_dir, fresh=args.fresh,
-                                     progress=not args.no_progress)
+                                     progress=not args.no_progress,
+                                     no_workers_timeout=timeout or None)
+    except sweep.NoWorkersError as exc:
+        print(f"error: {exc} (--no-workers-timeout sets how long a sweep waits for a "
+              "worker; 0: forever)", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print("interrupted: every finished run is cached; run the same command again to "
               "resume", file=sys.stderr)
@@ -129,12 +170,27 @@ def _sweep(args: argparse.Namespace) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous)
     print(f"sweep {spec.name}: {len(res)} points ({res.n_ran} ran, {res.n_cached} cached, "
-          f"{res.n_failed} failed) in {res.wall_time_s:.1f} s -> {folder}/sweep.json, "
-          f"sweep.csv")
+          f"{res.n_failed} failed{_not_results_count(res)}) in {res.wall_time_s:.1f} s -> "
+          f"{folder}/sweep.json, sweep.csv")
+    for j, r in enumerate(res):
+        if r.get("status") in sweep.NOT_RESULTS:
+            print(f"  point #{j + 1} ({sweep._point_text(spec.points[j])}) {r['status']}"
+                  + (f" ({r['message']})" if r.get("message") else "")
+                  + f": {r.get('e_reason') or 'no physical result'}")
     for j, (r, inf) in enumerate(zip(res, res.info, strict=True)):
         if inf["origin"] == "failed":
             print(f"  point #{j + 1} failed: {r.get('error')}", file=sys.stderr)
     return 1 if res.n_failed else 0
+
+
+def _not_results_count(res) -> str:
+    """``"; 2 incomplete, 1 interrupted: not physical results"`` (empty when none): such a
+    point has a record, cached or not, but no number a study may use."""
+    from verification import sweep
+
+    n = Counter(r.get("status") for r in res)
+    parts = [f"{n[s]} {s}" for s in sweep.NOT_RESULTS if n[s]]
+    return f"; {', '.join(parts)}: not physical results" if parts else ""
 
 
 if __name__ == "__main__":

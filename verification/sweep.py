@@ -14,7 +14,14 @@ scenes), ``version`` a hash of the core version (package version and ``core/`` s
 source when it lives outside ``core/``). Each entry is written atomically by the main process
 as soon as its run finishes, so a sweep that is killed resumes where it stopped and nothing
 finished is lost. A run that raised is recorded with ``status = "exception"`` and its
-traceback, is not cached (a rerun retries it), and the sweep goes on.
+traceback, is not cached (a rerun retries it), and the sweep goes on. Records that are no
+physical result (:data:`NOT_RESULTS`: "incomplete", "interrupted", "running") keep their
+``e = None`` and ``e_reason``; "incomplete" is cached (deterministic) unless a wall-time
+limit stopped it, the other two never are (:func:`default_cacheable`).
+
+Dask. A sweep on a dask cluster that has no worker says so at once, and gives up with
+:class:`NoWorkersError` after ``no_workers_timeout`` seconds without any (the finished runs
+are cached: start workers and run it again to resume).
 
 Specs. :class:`SweepSpec` (TOML, :func:`load_spec`) is a base scene with a ``[vary]`` table
 (cartesian product) and/or ``[[points]]`` (explicit override sets); :func:`run_spec` runs one
@@ -56,9 +63,13 @@ CACHE_ROOT = ROOT / ".cache" / "sweeps"
 TIMING_KEYS = frozenset({"wall_time_s", "timings"})
 RUNNERS = {"dns": "core.simulation:run_scene", "ode": "verification.sweep:ode_runner"}
 # first CSV columns when present; the other scalar results follow alphabetically
-CSV_FIRST = ("status", "message", "St", "Re", "V_t", "V_c", "V_r", "e", "Vc_over_Vt",
-             "minus_Vr_over_Vc", "t_c", "rebounded", "steps", "wall_time_s")
+CSV_FIRST = ("status", "message", "St", "Re", "V_t", "V_c", "V_r", "e", "e_reason",
+             "Vc_over_Vt", "minus_Vr_over_Vc", "t_c", "rebounded", "steps", "wall_time_s")
 EXCEPTION = "exception"  # status of a run whose runner raised
+# statuses of a record that is no physical result (the run-status vocabulary): a limit
+# stopped the run before its stop condition, a signal stopped it, or it never ended
+NOT_RESULTS = ("incomplete", "interrupted", "running")
+NO_WORKERS_TIMEOUT = 60.0  # s a dask sweep waits without any worker before it gives up
 
 
 # --- identity: cache keys and versions -------------------------------------------------------
@@ -241,6 +252,79 @@ def _as_executor(executor: Any) -> Any:
     return executor
 
 
+def _dask_client(executor: Any) -> Any:
+    """The ``dask.distributed.Client`` behind ``executor`` (a Client, or the ClientExecutor
+    of its ``get_executor()``), else None."""
+    for obj in (executor, getattr(executor, "_client", None)):
+        if hasattr(obj, "get_executor") and hasattr(obj, "scheduler_info"):
+            return obj
+    return None
+
+
+class NoWorkersError(RuntimeError):
+    """A dask sweep had no worker for longer than its ``no_workers_timeout``."""
+
+
+class _WorkerWatch:
+    """Watches the workers of a dask cluster while runs are pending: dask queues tasks
+    without a worker forever, so a sweep whose workers are gone would wait without a word.
+    Warns once the cluster has no worker, says when workers are back, and raises
+    :class:`NoWorkersError` after ``grace`` seconds without any (None: warns only). The
+    scheduler is asked at most every ``poll`` seconds (a cheap call: totals only)."""
+
+    def __init__(self, client: Any, grace: float | None, say: Callable[[str], None]):
+        self.client, self.grace, self.say = client, grace, say
+        self.address = getattr(getattr(client, "scheduler", None), "address", None) or \
+            "the dask scheduler"
+        self.poll = 1.0 if grace is None else min(1.0, grace / 4)
+        self.since: float | None = None  # when the cluster was last seen without workers
+        self.polled = -math.inf
+
+    def n_workers(self) -> int | None:
+        try:
+            info = self.client.scheduler_info(n_workers=0)
+        except Exception:  # a lost scheduler is the client's to report, not this watch's
+            return None
+        n = info.get("n_workers")
+        return int(n) if n is not None else len(info.get("workers", {}))
+
+    def _giving_up(self) -> str:
+        return "waiting for workers" if self.grace is None else \
+            f"giving up after {self.grace:g} s without one"
+
+    def start(self, pending: int) -> None:
+        """The line for a cluster that has no worker when the sweep starts."""
+        self.polled = time.monotonic()
+        if pending and self.n_workers() == 0:
+            self.since = self.polled
+            self.say(f"no dask worker is connected to {self.address}: {pending} run(s) wait "
+                     f"for one (start workers: dask worker {self.address} --nthreads 1; "
+                     f"{self._giving_up()})")
+
+    def check(self, pending: int) -> None:
+        now = time.monotonic()
+        if now - self.polled < self.poll:
+            return
+        self.polled = now
+        n = self.n_workers()
+        if n is None:
+            return
+        if n > 0:
+            if self.since is not None:
+                self.say(f"dask workers are back: {n} connected to {self.address}")
+            self.since = None
+            return
+        if self.since is None:
+            self.since = now
+            self.say(f"no dask worker is connected to {self.address} any more: {pending} "
+                     f"run(s) wait ({self._giving_up()})")
+        elif self.grace is not None and now - self.since >= self.grace:
+            raise NoWorkersError(
+                f"no dask worker connected for {self.grace:g} s; {pending} run(s) still "
+                f"pending; every finished run is cached: start workers (dask worker "
+                f"{self.address} --nthreads 1) and run the same command again to resume")
+
+
 def _terminate_pool(pool: ProcessPoolExecutor) -> None:
     """Stop our own pool's workers now: a cancelled DNS would otherwise run to its end."""
     for proc in list(getattr(pool, "_processes", {}).values()):
@@ -277,9 +361,12 @@ class SweepResult(list):
 
 
 def default_cacheable(result: Mapping[str, Any]) -> bool:
-    """Every finished record, including stated failures (blow-up, refused: deterministic),
-    except a run stopped by its wall-time limit, which depends on the machine."""
-    return result.get("message") != "wall_time_limit"
+    """Every deterministic record: results, stated failures (blow-up, refused) and
+    "incomplete" runs (a t_end or max_steps limit gives the same record again). Not a run
+    stopped by its wall-time limit (it depends on the machine), an "interrupted" one (a
+    signal) or a "running" one (no result at all)."""
+    return result.get("message") != "wall_time_limit" and \
+        result.get("status") not in ("interrupted", "running")
 
 
 def _default_runner() -> Callable:
@@ -296,7 +383,8 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
               workers: int | None = None, cache_dir: Path | str | None = CACHE_ROOT,
               fresh: bool = False, progress: bool = True, key: Callable[[Any], str] = task_key,
               cacheable: Callable[[Mapping[str, Any]], bool] = default_cacheable,
-              desc: str = "sweep") -> SweepResult:
+              desc: str = "sweep",
+              no_workers_timeout: float | None = NO_WORKERS_TIMEOUT) -> SweepResult:
     """``runner(task)`` for every task, through ``executor``, cached; results in task order.
 
     runner: picklable callable returning a JSON-able dict (default
@@ -308,6 +396,9 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
         created for this sweep and shut down after it. A given executor is left running.
     cache_dir: cache root (None: no cache). ``fresh``: ignore cached entries (and overwrite
         them). ``key``: task -> cache key. ``cacheable``: result -> whether to cache it.
+    no_workers_timeout: on a dask cluster, seconds without any worker after which the
+        sweep raises :class:`NoWorkersError` (None: wait forever; a warning is printed
+        either way as soon as the cluster has no worker).
 
     Tasks with equal keys run once. An exception in a runner gives a ``status =
     "exception"`` record for that point; an interrupt (Ctrl-C, SystemExit) cancels the
@@ -353,6 +444,9 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
     done: queue.SimpleQueue = queue.SimpleQueue()
     futures: dict[Any, int] = {}
     left = len(todo)
+    client = None if own else _dask_client(executor)
+    watch = None if client is None else \
+        _WorkerWatch(client, no_workers_timeout, lambda msg: tqdm.write(msg, file=sys.stderr))
 
     def handle(fut: Any) -> None:  # one finished run: cache it, count it
         nonlocal n_failed, left
@@ -365,6 +459,8 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
         bar.set_postfix(cached=n_cached, failed=n_failed)
 
     try:
+        if watch is not None:
+            watch.start(left)
         for i in todo:
             fut = ex.submit(_execute, runner, tasks[i])
             futures[fut] = i
@@ -378,7 +474,9 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
             try:  # a timeout keeps Ctrl-C responsive while the runs go on elsewhere
                 handle(done.get(timeout=0.5))
             except queue.Empty:
-                continue
+                pass
+            if watch is not None and left:
+                watch.check(left)
     except BaseException:
         for fut in futures:
             fut.cancel()
@@ -462,10 +560,22 @@ def ode_runner(scene: Any) -> dict[str, Any]:
         d = ode_model.dashpot_for_dry_restitution(c.dry_restitution, m.problem().contact_time)
         m = replace(m, dashpot=d * m.m_star * v_t / b.radius)
     r = ode_model.solve(m)
-    return {**base, "status": "finished", "message": "rebound" if r.rebounded else "no rebound",
-            "St": m.St, "Re": m.Re, "V_t": r.V_t, "V_c": r.V_c, "V_r": r.V_r, "e": r.e,
-            "Vc_over_Vt": r.Vc_over_Vt, "minus_Vr_over_Vc": -r.Vr_over_Vc, "t_c": r.tau,
-            "rebounded": r.rebounded}
+    # the ODE's "no rebound" is physical and exact, e = 0: "settled" in the vocabulary
+    if r.rebounded:
+        message, why = "rebound", "measured: e = -V_r/V_t"
+    elif not r.reached_contact:
+        message, why = "settled", "stopped before contact: no rebound (e = 0)"
+    else:
+        message, why = "settled", ("overdamped contact, the body never leaves the wall: no "
+                                   "rebound (e = 0)")
+    rec = {**base, "status": "finished", "message": message, "St": m.St, "Re": m.Re,
+           "V_t": r.V_t, "V_c": r.V_c, "V_r": r.V_r, "e": r.e, "e_reason": why,
+           "Vc_over_Vt": r.Vc_over_Vt, "minus_Vr_over_Vc": -r.Vr_over_Vc, "t_c": r.tau,
+           "rebounded": r.rebounded}
+    # what the ODE does not measure (no -V_r/V_c without contact, an endless contact's
+    # t_c) is null as in run_scene's records, not a NaN or Infinity that JSON lacks
+    return {k: None if isinstance(v, float) and not math.isfinite(v) else v
+            for k, v in rec.items()}
 
 
 def resolve_runner(name: str) -> Callable:
@@ -713,6 +823,21 @@ def load_spec(path: Path | str) -> SweepSpec:
 
 # --- running a spec and writing its outputs --------------------------------------------------
 
+def unwritable_folder(path: Path | str) -> str | None:
+    """Why ``path`` cannot be a folder this process writes into (creating it if missing),
+    or None when it can. Creates nothing: the first part of the path that exists must be
+    a writable folder."""
+    path = Path(path)
+    existing = path
+    while not os.path.exists(existing) and existing.parent != existing:
+        existing = existing.parent
+    if not os.path.isdir(existing):
+        return f"{existing} is a file, not a folder"
+    if not os.access(existing, os.W_OK | os.X_OK):
+        return f"{existing} is a folder this user cannot write into"
+    return None
+
+
 def connect(scheduler: str, timeout: str = "30s") -> Any:
     """A ``dask.distributed.Client`` of the scheduler at ``scheduler``; ConnectionError
     with the address when it cannot be reached (or distributed is not installed)."""
@@ -731,13 +856,14 @@ def connect(scheduler: str, timeout: str = "30s") -> Any:
 def run_spec(spec: SweepSpec, *, scheduler: str | None = None, executor: Any = None,
              workers: int | None = None, out_dir: Path | str | None = None,
              cache_dir: Path | str | None = CACHE_ROOT, fresh: bool = False,
-             progress: bool = True) -> tuple[SweepResult, Path]:
+             progress: bool = True,
+             no_workers_timeout: float | None = NO_WORKERS_TIMEOUT) -> tuple[SweepResult, Path]:
     """Run a spec (on a dask scheduler at ``scheduler``, on ``executor``, or on a local
     pool of ``workers``) and write ``sweep.json`` and ``sweep.csv`` into ``out_dir``
     (default ``spec.out_dir``). Returns the results and the folder."""
     runner = spec.runner_function()
     kw = dict(runner=runner, workers=workers, cache_dir=cache_dir, fresh=fresh,
-              progress=progress, desc=spec.name)
+              progress=progress, desc=spec.name, no_workers_timeout=no_workers_timeout)
     if scheduler is not None:
         with connect(scheduler) as client:
             res = run_sweep(spec.scenes, executor=client, **kw)
@@ -750,13 +876,15 @@ def run_spec(spec: SweepSpec, *, scheduler: str | None = None, executor: Any = N
 
 
 def sweep_record(spec: SweepSpec, res: SweepResult, where: str = "local") -> dict[str, Any]:
-    """The content of sweep.json: the spec, the cache version, and every point."""
+    """The content of sweep.json: the spec, the cache version, counts (``statuses``: points
+    per result status), and every point."""
     return {
         "name": spec.name, "description": spec.description, "spec": spec.source,
         "base": str(spec.base), "runner": spec.runner, "vary": spec.vary,
         "cache_version": res.version, "core_version": core_version(), "executor": where,
         "created": now_iso(), "n_points": len(res), "n_ran": res.n_ran,
         "n_cached": res.n_cached, "n_failed": res.n_failed,
+        "statuses": dict(Counter(str(r.get("status")) for r in res)),
         "wall_time_s": res.wall_time_s,
         "points": [{"index": j, "overrides": p, "scene_hash": k, **inf, "results": r}
                    for j, (p, k, inf, r) in enumerate(zip(spec.points, res.keys, res.info,
@@ -770,10 +898,15 @@ def _scalar(v: Any) -> bool:
 
 def csv_text(spec: SweepSpec, res: SweepResult) -> str:
     """sweep.csv: one row per point, its overrides, scene hash, origin and scalar results
-    (floats written with repr: they read back bit-identical)."""
+    (floats written with repr: they read back bit-identical; None, e.g. the ``e`` of a run
+    without contact, is an empty cell, explained by the ``e_reason`` column)."""
     override_cols = list(dict.fromkeys(k for p in spec.points for k in p))
     if spec.columns is not None:
         result_cols = list(spec.columns)
+        if "e_reason" not in result_cols and any(r.get("e_reason") for r in res):
+            # an empty e cell needs its reason beside it (no contact, incomplete, ...)
+            at = result_cols.index("e") + 1 if "e" in result_cols else len(result_cols)
+            result_cols.insert(at, "e_reason")
     else:
         present = {k for r in res for k, v in r.items() if _scalar(v) and k != "traceback"}
         result_cols = [c for c in CSV_FIRST if c in present] + \

@@ -1,7 +1,8 @@
 """The critical-Stokes estimators and helpers of verification/rebound_study.py, on synthetic
 data (no DNS): exact e_RB data returns the St_c it was made with, bracketing follows the
 rebound flags, the power-law fit returns a known exponent, the adaptive bracketing adds the
-right runs."""
+right runs, and only finished rebounds and settlings are physical points (an incomplete,
+interrupted or running record has e = NaN and shows its status)."""
 
 from __future__ import annotations
 
@@ -300,3 +301,57 @@ def test_level_uncertainty_falls_back_to_the_spread():
     assert math.isnan(u) and how == "spread"
     with pytest.raises(ValueError, match="level"):
         RS.level_uncertainty([1.0, 1.1, 1.15], h, 2)
+
+
+# ------------------------------------------------------------------ run-status vocabulary
+
+# records in the vocabulary of core.simulation.run_scene (no solver needed)
+RECORDS = {
+    "rebound": {"status": "finished", "message": "rebound", "St": 40.0, "e": 0.5,
+                "Vc_over_Vt": 0.6, "rebounded": True, "contact": True},
+    "settled": {"status": "finished", "message": "settled", "St": 10.0, "e": 0.0,
+                "Vc_over_Vt": 0.0, "rebounded": False},
+    "incomplete": {"status": "incomplete", "message": "t_end", "St": None, "V_t": None,
+                   "e": None, "Vc_over_Vt": None, "rebounded": False,
+                   "e_reason": "no contact before the run stopped (incomplete: t_end at "
+                               "t = 0.03 s)"},
+    "in contact": {"status": "incomplete", "message": "max_steps", "St": 30.0, "e": None,
+                   "Vc_over_Vt": 0.4, "rebounded": False, "contact": True,
+                   "e_reason": "in contact when the run stopped (incomplete: max_steps)"},
+    "interrupted": {"status": "interrupted", "message": "SIGTERM", "St": 30.0, "e": None,
+                    "Vc_over_Vt": None, "e_reason": "interrupted before contact"},
+    "running": {"status": "running", "pid": 1234, "started": "2026-01-01T00:00:00+00:00"},
+    # the old core's cut-short run: "finished" at t_end with e = 0, never a physical point
+    "finished at t_end": {"status": "finished", "message": "t_end", "St": 60.0, "e": 0.0,
+                          "Vc_over_Vt": 0.0, "rebounded": False},
+}
+
+
+def _made_runs():
+    scene = RS.st_scene(RS.base_scene("quick"), 40.0, 0.01, 1.0)
+    return {k: RS.make_run(scene, r, {"origin": "cached"}) for k, r in RECORDS.items()}
+
+
+def test_only_finished_rebounds_and_settlings_are_physical_points():
+    runs = _made_runs()
+    assert {k for k, r in runs.items() if r.ok} == {"rebound", "settled"}
+    for k in ("incomplete", "interrupted", "running"):
+        r = runs[k]
+        assert math.isnan(r.e) and math.isnan(r.Vc_over_Vt) and not r.rebounded, k
+    assert math.isnan(runs["incomplete"].St) and math.isnan(runs["incomplete"].V_t)
+    status = RS.RUN_COLUMNS.index("status")
+    assert {k: RS.run_row(r)[status] for k, r in runs.items()} == {
+        "rebound": "rebound", "settled": "settled", "incomplete": "incomplete (t_end)",
+        "in contact": "incomplete (max_steps)", "interrupted": "interrupted",
+        "running": "running", "finished at t_end": "t_end"}
+
+
+def test_a_cut_short_run_is_not_a_no_rebound_point():
+    """A run stopped at t_end before any contact says nothing about St_c: the bracket's
+    "no rebound" end comes from settled runs only."""
+    runs = _made_runs()
+    est = RS.estimate_stc(list(runs.values()), 0.01)
+    assert est.bracket == RS.Bracket(10.0, 40.0, True)  # the settled run: e = 0 at St 10
+    # the same as from the two physical points alone: the other runs add nothing
+    two = RS.estimate_stc([runs["rebound"], runs["settled"]], 0.01)
+    assert (two.bracket, two.e_fit.st_c, two.e_fit.n) == (est.bracket, est.e_fit.st_c, 1)

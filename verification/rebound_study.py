@@ -154,14 +154,28 @@ class Run:
 
     @property
     def ok(self) -> bool:
-        """The run finished for a physical reason, not a failure: a rebound, a settling
-        without contact, or ``t_end`` reached (e.g. an overdamped contact that never
-        ends: no rebound)."""
-        return self.status == "finished" and \
-            self.message in ("rebound", "settled", "t_end") and math.isfinite(self.St)
+        """A physical point: the run met its stop condition with a rebound (e measured) or a
+        settling without contact (e = 0). Not a failure, and not a run that a limit or a
+        signal cut short ("incomplete", "interrupted"; "running": no result at all): its
+        e is unknown (NaN), never a "no rebound". A "finished" run at ``t_end`` (a scene
+        with ``stop = "t_end"``) is none either: it has no e, and no study uses one."""
+        return self.status == "finished" and self.message in ("rebound", "settled") and \
+            math.isfinite(self.St)
+
+    @property
+    def status_text(self) -> str:
+        """The status column of the tables: the stop condition of a finished run, the
+        limit of an incomplete one ("incomplete (t_end)"), else the status."""
+        if self.status == "finished":
+            return self.message
+        if self.status == "incomplete" and self.message:
+            return f"incomplete ({self.message})"
+        return self.status
 
 
 def _f(x: Any) -> float:
+    """A number of a record as a float: None (the vocabulary's "not measured", e.g. the e
+    of a run without contact) and anything else that is no number become NaN."""
     try:
         v = float(x)
     except (TypeError, ValueError):
@@ -201,8 +215,7 @@ RUN_COLUMNS = ["eta", "alpha", "target St", "St", "Re", "V_t (m/s)", "V_c/V_t", 
 
 def run_row(r: Run) -> list[Any]:
     return [r.eta, r.alpha, r.target_st, r.St, r.Re, r.V_t, r.Vc_over_Vt, r.minus_Vr_over_Vc,
-            r.e, r.tc_Vt_over_D, r.min_gap_over_R, r.rebounded,
-            r.message if r.status == "finished" else r.status, r.steps, r.cells,
+            r.e, r.tc_Vt_over_D, r.min_gap_over_R, r.rebounded, r.status_text, r.steps, r.cells,
             r.wall_time_s, r.cpu_time_s, r.origin]
 
 

@@ -282,7 +282,10 @@ class _WorkerWatch:
 
     def n_workers(self) -> int | None:
         try:
-            info = self.client.scheduler_info(n_workers=0)
+            try:
+                info = self.client.scheduler_info(n_workers=0)
+            except TypeError:  # distributed before n_workers=: the full worker list
+                info = self.client.scheduler_info()
         except Exception:  # a lost scheduler is the client's to report, not this watch's
             return None
         n = info.get("n_workers")

@@ -4,7 +4,10 @@ Each case lives in one file of ``verification/cases/``. It declares its id, titl
 reference it is checked against, and the parameters of each tier; its ``run`` function
 receives a :class:`CaseContext` and uses it to write tables and figures and to check
 acceptance criteria. Whatever the case measured goes into ``ctx.metrics``; every check goes
-into ``ctx.criteria``; the record's verdict is the conjunction of its checks.
+into ``ctx.criteria``; the record's verdict is the conjunction of its checks. A measure of
+the machine rather than of the physics (a wall or CPU time, a time per step) is recorded
+with ``ctx.timing`` (or named in ``register(..., timings=...)``): the report's diff lists
+timings apart and never counts them as moved results.
 
     @register("poisson-exact", title="...", reference="...",
               params={"quick": {...}, "full": {...}})
@@ -26,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from core.atomic import atomic_path
 from verification.tables import write_table
 
 TIERS = ("quick", "full")
@@ -48,6 +52,7 @@ class Case:
     module: str
     headline: str | None = None  # metric shown in the report's summary (default: first)
     tolerances: dict[str, dict[str, float]] = field(default_factory=dict)
+    timings: tuple[str, ...] = ()  # metrics that measure the machine, not the physics
 
     def params_for(self, tier: str) -> dict[str, Any]:
         if tier not in TIERS:
@@ -68,6 +73,7 @@ class CaseContext:
     metrics: dict[str, float] = field(default_factory=dict)
     criteria: dict[str, str] = field(default_factory=dict)
     passed_flags: dict[str, bool] = field(default_factory=dict)
+    timing_names: list[str] = field(default_factory=list)
     tables: list[str] = field(default_factory=list)
     figures: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
@@ -77,6 +83,13 @@ class CaseContext:
         value = float(value)
         self.metrics[name] = value
         return value
+
+    def timing(self, name: str, value: float) -> float:
+        """Record a metric that measures the machine (a wall or CPU time, a time per step):
+        the report's diff shows it among the timings, never as a moved result."""
+        if name not in self.timing_names:
+            self.timing_names.append(name)
+        return self.metric(name, value)
 
     def check(self, name: str, value: float, op: str, threshold: float) -> bool:
         """Record an acceptance criterion ``value op threshold``; NaN always fails."""
@@ -120,9 +133,11 @@ class CaseContext:
         import matplotlib.pyplot as plt
 
         path = self.out_dir / "figures" / f"{name}.png"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120, bbox_inches="tight")
-        plt.close(fig)
+        try:
+            with atomic_path(path, ".png") as tmp:
+                fig.savefig(tmp, format="png", dpi=120, bbox_inches="tight")
+        finally:
+            plt.close(fig)
         rel = f"figures/{name}.png"
         if rel not in self.figures:
             self.figures.append(rel)
@@ -171,6 +186,7 @@ def register(
     params: dict[str, dict[str, Any]] | None = None,
     headline: str | None = None,
     tolerances: dict[str, Any] | None = None,
+    timings: Sequence[str] = (),
 ) -> Callable[[Callable[[CaseContext], None]], Callable[[CaseContext], None]]:
     """Register a case.
 
@@ -178,6 +194,8 @@ def register(
     metric the case records). ``tolerances`` maps a metric name to how far it may move
     between two reports before the report's diff lists it: a relative tolerance (float), a
     ``(rel, abs)`` pair or ``{"rel": ..., "abs": ...}``; the default is rel 1e-6, abs 1e-12.
+    ``timings`` names metrics that measure the machine (as ``ctx.timing`` does); the diff
+    also recognizes the usual timing names by themselves (:func:`verification.diff.is_timing`).
     """
     tols = normalize_tolerances(tolerances or {})
 
@@ -193,6 +211,7 @@ def register(
             module=fn.__module__,
             headline=headline,
             tolerances=tols,
+            timings=tuple(timings),
         )
         return fn
 
@@ -263,4 +282,5 @@ def run_case(
         "criteria_passed": dict(ctx.passed_flags),
         "headline": headline,
         "tolerances": case.tolerances,
+        "timings": sorted({*case.timings, *ctx.timing_names}),
     }

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
+from core.atomic import write_json
 from verification.case import TIERS, Case, discover, run_case
 
 
@@ -36,5 +36,5 @@ def run_cases(tier: str, out_dir: Path, ids: list[str] | None = None,
             print(f"      {c}", flush=True)
         records[case.id] = rec
     results = {"tier": tier, "cases": records}
-    (out_dir / "results.json").write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+    write_json(out_dir / "results.json", results)
     return results

@@ -25,8 +25,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from core.atomic import write_bytes, write_text
 from verification import provenance as prov
-from verification.cache import ResultCache
+from verification.cache import CacheEntry, ResultCache, file_problems, listed_files, sha256_file
 from verification.case import TIERS, Case, discover, run_case
 from verification.diff import ReportDiff, diff_results
 from verification.html import markdown_to_html
@@ -161,7 +162,7 @@ def _copy_files(rec: dict[str, Any], src: Path, dst: Path, owner: str,
                 claimed: dict[str, str]) -> list[str]:
     """Copy a record's tables and figures; return warnings (missing files, clashes)."""
     warnings = []
-    for rel in (*rec.get("tables", []), *rec.get("figures", [])):
+    for rel in listed_files(rec):
         if rel in claimed and claimed[rel] != owner:
             warnings.append(f"`{rel}` is written by both `{claimed[rel]}` and `{owner}`; "
                             f"the report shows `{owner}`'s")
@@ -170,9 +171,7 @@ def _copy_files(rec: dict[str, Any], src: Path, dst: Path, owner: str,
         if not s.is_file():
             warnings.append(f"`{rel}` is listed by the case but was not found")
             continue
-        d = dst / rel
-        d.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(s, d)
+        write_bytes(dst / rel, s.read_bytes())
     return warnings
 
 
@@ -191,7 +190,8 @@ def _verdict_line(cid: str, rec: dict[str, Any]) -> str:
     if h and h in rec.get("metrics", {}):
         head = f"  {h}={rec['metrics'][h]:.4g}"
     how = {STATUS_RAN: f"{rec.get('wall_time_s', 0):.1f} s",
-           STATUS_CACHED: f"cached, computed {rec.get('computed_at')}"}[rec["status"]]
+           STATUS_CACHED: f"cached, computed {rec.get('computed_at')}",
+           STATUS_KEPT: f"kept, computed {rec.get('computed_at')}"}[rec["status"]]
     failed = [k for k, ok in rec.get("criteria_passed", {}).items() if not ok]
     tail = f"  failed: {', '.join(failed)}" if failed else ""
     return f"{verdict}  {cid}{head}  ({how}){tail}"
@@ -238,129 +238,197 @@ def build_report(
     for action in recover(reports_dir):
         if echo:
             echo(f"note: {action}")
-    cache = ResultCache(cache_dir)
     published = reports_dir / f"v{version}"
-    existing = _load_json(published / "results.json")
-    previous = previous_results(reports_dir, version)
-    hashes = {cid: prov.inputs_hash(c, tier, root) for cid, c in registry.items()}
-
     tmp = reports_dir / f".v{version}.tmp-{os.getpid()}"
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir()
     try:
-        outcome = _build_into(tmp, tier, registry, selected, hashes, cache, fresh, existing,
-                              published, previous, version, raw_dir, progress, echo, root,
-                              t_start)
+        builder = _Builder(tmp, tier, registry, selected, ResultCache(cache_dir), fresh,
+                           published, Path(raw_dir) if raw_dir else None, progress, echo, root)
+        outcome = builder.build(previous_results(reports_dir, version), version, t_start)
         _publish(tmp, published, reports_dir, version)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    outcome.folder = published
-    write_index(reports_dir)
-    return outcome
-
-
-def _build_into(tmp: Path, tier: str, registry: dict[str, Case], selected: list[str],
-                hashes: dict[str, str], cache: ResultCache, fresh: bool,
-                existing: dict[str, Any] | None, published: Path,
-                previous: dict[str, Any] | None, version: str, raw_dir: Any, progress: bool,
-                echo: Callable[[str], None] | None, root: Path,
-                t_start: float) -> ReportOutcome:
-    staging = tmp / ".staging"
-    records: dict[str, dict[str, Any]] = {}
-    warnings: dict[str, list[str]] = {}
-    claimed: dict[str, str] = {}
-    outcome = ReportOutcome(tmp, {}, {}, ReportDiff(), selected)
-
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(selected), unit="case", desc="verify", leave=True)
-    say = (bar.write if bar is not None else echo) if echo else None
-    try:
-        for cid in selected:
-            case, key = registry[cid], hashes[cid]
-            if bar is not None:
-                bar.set_description(cid)
-            entry = None if fresh else cache.get(key)
-            if entry is not None:
-                rec = dict(entry.record, status=STATUS_CACHED,
-                           computed_at=entry.meta.get("computed_at"), inputs_hash=key)
-                src = entry.folder
-                outcome.cached.append(cid)
-            else:
-                stage = staging / cid
-                rec = run_case(case, tier, stage, raw_dir=Path(raw_dir) if raw_dir else None,
-                               progress=progress)
-                rec.update(status=STATUS_RAN, computed_at=prov.now_iso(), inputs_hash=key)
-                # A case that raised is not cached: the cause may be transient (a missing
-                # optional package, a killed worker); an honest FAIL is cached like a pass.
-                if rec.get("error") is None:
-                    meta = {"case": cid, "tier": tier, "computed_at": rec["computed_at"],
-                            "inputs": prov.case_inputs(case, tier, root)}
-                    cache.put(key, {k: v for k, v in rec.items() if k != "status"}, meta,
-                              stage)
-                src = stage
-                outcome.ran.append(cid)
-            warnings[cid] = _copy_files(rec, src, tmp, cid, claimed)
-            records[cid] = rec
-            if say:
-                say(_verdict_line(cid, rec))
-            if bar is not None:
-                bar.update(1)
     finally:
-        if bar is not None:
-            bar.close()
-
-    # Merge: cases not selected now come from the existing report (same tier) or the cache.
-    for cid in sorted(set(registry) - set(selected)):
-        old = (existing or {}).get("cases", {}).get(cid)
-        if old is not None and existing.get("tier") == tier:
-            rec = dict(old, status=STATUS_KEPT, stale=old.get("inputs_hash") != hashes[cid])
-            warnings[cid] = _copy_files(rec, published, tmp, cid, claimed)
-            outcome.kept.append(cid)
-        elif (entry := cache.get(hashes[cid])) is not None:
-            rec = dict(entry.record, status=STATUS_CACHED,
-                       computed_at=entry.meta.get("computed_at"), inputs_hash=hashes[cid])
-            warnings[cid] = _copy_files(rec, entry.folder, tmp, cid, claimed)
-            outcome.cached.append(cid)
-        else:
-            outcome.missing.append(cid)
-            continue
-        records[cid] = rec
-    shutil.rmtree(staging, ignore_errors=True)
-
-    base = prov.collect(tier, root)
-    ordered = {cid: records[cid] for cid in sorted(records)}
-    results = {
-        "version": version,
-        "tier": tier,
-        "generated": base["generated"],
-        "commit": base["git"]["commit"],
-        "dirty": base["git"]["dirty"],
-        "cases": ordered,
-    }
-    base["cases"] = {
-        cid: {"inputs_hash": r.get("inputs_hash"), "status": r["status"],
-              "computed_at": r.get("computed_at"), "wall_time_s": r.get("wall_time_s"),
-              "inputs": prov.case_inputs(registry[cid], tier, root)}
-        for cid, r in ordered.items()
-    }
-    base["selected"] = selected
-    base["not_in_report"] = outcome.missing
-    base["report_wall_time_s"] = round(time.perf_counter() - t_start, 3)
-    diff = diff_results(previous, results)
-    outcome.results, outcome.provenance, outcome.diff = results, base, diff
-
-    (tmp / "results.json").write_text(dump_json(results))
-    (tmp / "provenance.json").write_text(dump_json(base))
-    md = render_report(results, base, diff, previous is not None, warnings, tmp)
-    (tmp / "report.md").write_text(md)
-    title = f"Verification report v{version} ({tier})"
-    (tmp / "report.html").write_text(markdown_to_html(md, tmp, title))
+        # also after a failure: a report published by a run killed before its index
+        # was written must not stay missing from it
+        if version_folders(reports_dir):
+            write_index(reports_dir)
+    outcome.folder = published
     return outcome
+
+
+class _Builder:
+    """One build: where each case's record comes from (ran, cached, kept) and the files
+    that go with it, checked against their recorded hashes before they are reused."""
+
+    def __init__(self, tmp: Path, tier: str, registry: dict[str, Case], selected: list[str],
+                 cache: ResultCache, fresh: bool, published: Path, raw_dir: Path | None,
+                 progress: bool, echo: Callable[[str], None] | None, root: Path) -> None:
+        self.tmp, self.tier, self.registry, self.selected = tmp, tier, registry, selected
+        self.cache, self.fresh, self.published = cache, fresh, published
+        self.raw_dir, self.progress, self.echo, self.root = raw_dir, progress, echo, root
+        self.say = echo
+        self.hashes = {cid: prov.inputs_hash(c, tier, root) for cid, c in registry.items()}
+        self.git = prov.git_info(root)
+        self.existing = _load_json(published / "results.json")
+        self.existing_prov = _load_json(published / "provenance.json") or {}
+        self.staging = tmp / ".staging"
+        self.records: dict[str, dict[str, Any]] = {}
+        self.inputs: dict[str, Any] = {}  # the inputs each record was computed from
+        self.warnings: dict[str, list[str]] = {}
+        self.claimed: dict[str, str] = {}
+        self.outcome = ReportOutcome(tmp, {}, {}, ReportDiff(), selected)
+
+    # -- where a record comes from
+
+    def _cached(self, cid: str, entry: CacheEntry) -> None:
+        git = entry.meta.get("git") or {}
+        rec = dict(entry.record, status=STATUS_CACHED, computed_at=entry.meta.get("computed_at"),
+                   inputs_hash=entry.key, computed_commit=git.get("commit"),
+                   computed_dirty=git.get("dirty"))
+        self.inputs[cid] = entry.meta.get("inputs")
+        self._take(cid, rec, entry.folder)
+        self.outcome.cached.append(cid)
+
+    def _run(self, cid: str) -> None:
+        case, key = self.registry[cid], self.hashes[cid]
+        stage = self.staging / cid
+        rec = run_case(case, self.tier, stage, raw_dir=self.raw_dir, progress=self.progress)
+        rec.update(status=STATUS_RAN, computed_at=prov.now_iso(), inputs_hash=key,
+                   computed_commit=self.git["commit"], computed_dirty=self.git["dirty"])
+        inputs = prov.case_inputs(case, self.tier, self.root)
+        # A case that raised is not cached: the cause may be transient (a missing
+        # optional package, a killed worker); an honest FAIL is cached like a pass.
+        if rec.get("error") is None:
+            meta = {"case": cid, "tier": self.tier, "computed_at": rec["computed_at"],
+                    "inputs_hash": key, "inputs": inputs,
+                    "git": {"commit": self.git["commit"], "dirty": self.git["dirty"]}}
+            self.cache.put(key, {k: v for k, v in rec.items() if k != "status"}, meta, stage)
+        self.inputs[cid] = inputs
+        self._take(cid, rec, stage)
+        self.outcome.ran.append(cid)
+
+    def _kept(self, cid: str, old: dict[str, Any]) -> None:
+        rec = dict(old, status=STATUS_KEPT, stale=old.get("inputs_hash") != self.hashes[cid])
+        self.inputs[cid] = (self.existing_prov.get("cases", {}).get(cid) or {}).get("inputs")
+        self._take(cid, rec, self.published)
+        self.outcome.kept.append(cid)
+
+    def _take(self, cid: str, rec: dict[str, Any], src: Path) -> None:
+        self.warnings[cid] = _copy_files(rec, src, self.tmp, cid, self.claimed)
+        self.records[cid] = rec
+
+    def _from_cache(self, cid: str, damaged: str | None = None, fresh: bool = False) -> bool:
+        """Take ``cid`` from the cache if it holds an intact entry (unless ``fresh``); say
+        so when the cache or (``damaged``: what was wrong) the published case was not."""
+        entry, problem = (None, None) if fresh else self.cache.lookup(self.hashes[cid])
+        if entry is not None:
+            if damaged and self.say:
+                self.say(f"{damaged}: taking it from the cache")
+            self._cached(cid, entry)
+            return True
+        if self.say:
+            if problem:
+                self.say(f"cache entry for {cid} is damaged ({problem}): recomputing")
+            elif damaged:
+                self.say(f"{damaged}: recomputing")
+        return False
+
+    # -- the build
+
+    def build(self, previous: dict[str, Any] | None, version: str,
+              t_start: float) -> ReportOutcome:
+        self._selected_cases()
+        self._merge_the_others()
+        shutil.rmtree(self.staging, ignore_errors=True)
+        return self._write(previous, version, t_start)
+
+    def _selected_cases(self) -> None:
+        bar = None
+        if self.progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(self.selected), unit="case", desc="verify", leave=True)
+            if self.echo:
+                self.say = bar.write
+        try:
+            for cid in self.selected:
+                if bar is not None:
+                    bar.set_description(cid)
+                if not self._from_cache(cid, fresh=self.fresh):
+                    self._run(cid)
+                if self.say:
+                    self.say(_verdict_line(cid, self.records[cid]))
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if bar is not None:
+                bar.close()
+            self.say = self.echo
+
+    def _merge_the_others(self) -> None:
+        """Cases not selected now: kept from the existing report (same tier) when their
+        files are intact, else from the cache, else recomputed if the report had them."""
+        existing = self.existing if (self.existing or {}).get("tier") == self.tier else None
+        for cid in sorted(set(self.registry) - set(self.selected)):
+            old = (existing or {}).get("cases", {}).get(cid)
+            if old is None:
+                if not self._from_cache(cid):
+                    self.outcome.missing.append(cid)
+                continue
+            hashes = old.get("files_sha256")
+            problems = file_problems(self.published, listed_files(old), hashes)
+            if not problems:
+                self._kept(cid, old)
+                continue
+            why = (f"published {cid} is damaged ({'; '.join(problems)})" if hashes is not None
+                   else f"published {cid} has no recorded content hashes (an older report)")
+            if not self._from_cache(cid, why):
+                self._run(cid)
+                if self.say:
+                    self.say(_verdict_line(cid, self.records[cid]))
+
+    def _write(self, previous: dict[str, Any] | None, version: str,
+               t_start: float) -> ReportOutcome:
+        tmp, outcome = self.tmp, self.outcome
+        # the hashes of what is published: what the next build checks a kept case against
+        for rec in self.records.values():
+            rec["files_sha256"] = {rel: sha256_file(tmp / rel) for rel in listed_files(rec)
+                                   if (tmp / rel).is_file()}
+        base = prov.collect(self.tier, self.root)
+        ordered = {cid: self.records[cid] for cid in sorted(self.records)}
+        results = {
+            "version": version,
+            "tier": self.tier,
+            "generated": base["generated"],
+            "commit": base["git"]["commit"],
+            "dirty": base["git"]["dirty"],
+            "cases": ordered,
+        }
+        base["cases"] = {
+            cid: {"inputs_hash": r.get("inputs_hash"), "status": r["status"],
+                  "computed_at": r.get("computed_at"),
+                  "computed_commit": r.get("computed_commit"),
+                  "computed_dirty": r.get("computed_dirty"),
+                  "wall_time_s": r.get("wall_time_s"), "inputs": self.inputs.get(cid)}
+            for cid, r in ordered.items()
+        }
+        base["selected"] = self.selected
+        base["not_in_report"] = outcome.missing
+        base["report_wall_time_s"] = round(time.perf_counter() - t_start, 3)
+        diff = diff_results(previous, results)
+        outcome.results, outcome.provenance, outcome.diff = results, base, diff
+
+        write_text(tmp / "results.json", dump_json(results))
+        write_text(tmp / "provenance.json", dump_json(base))
+        md = render_report(results, base, diff, previous is not None, self.warnings, tmp)
+        write_text(tmp / "report.md", md)
+        title = f"Verification report v{version} ({self.tier})"
+        write_text(tmp / "report.html", markdown_to_html(md, tmp, title))
+        return outcome
 
 
 def _publish(tmp: Path, published: Path, reports_dir: Path, version: str) -> None:
@@ -386,8 +454,4 @@ def write_index(reports_dir: Path) -> Path:
         entries.sort(key=lambda e: _version_key(e[0]), reverse=True)
     except TypeError:
         entries.sort(key=lambda e: e[0], reverse=True)
-    path = reports_dir / "index.md"
-    tmp = reports_dir / f".index.md.tmp-{os.getpid()}"
-    tmp.write_text(render_index(entries))
-    os.replace(tmp, path)
-    return path
+    return write_text(reports_dir / "index.md", render_index(entries))

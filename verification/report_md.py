@@ -78,6 +78,24 @@ def _git_line(p: dict[str, Any]) -> str:
     return f"commit `{g['short']}`{dirty}"
 
 
+def _short(commit: str | None, dirty: bool | None) -> str:
+    return f"`{(commit or 'unknown')[:10]}`" + (" (dirty)" if dirty else "")
+
+
+def _commit_lines(results: dict[str, Any]) -> list[str]:
+    """When a case was computed at another commit than the report was built at (cached or
+    kept from an earlier build), the header lists every case with its commit."""
+    built = (results.get("commit"), results.get("dirty"))
+    cases = results["cases"]
+    at = {cid: (r.get("computed_commit"), r.get("computed_dirty")) for cid, r in cases.items()}
+    if all(c == built for c in at.values()):
+        return []
+    out = ["> **Cases computed at different commits** (the commit above is the one the report "
+           "was built at; cite a case's table with its own commit):", ">"]
+    out += [f"> - `{cid}` → {_short(*c)}" for cid, c in at.items()]
+    return out + [""]
+
+
 def _case_section(cid: str, rec: dict[str, Any], warnings: list[str], folder: Path,
                   tier: str) -> list[str]:
     out = [f'<a id="{_anchor(cid)}"></a>', "", f"### `{cid}`: {rec.get('title', '')}", ""]
@@ -139,6 +157,7 @@ def render_report(results: dict[str, Any], provenance: dict[str, Any], diff: Rep
     out = [f"# Verification report v{v}", "",
            f"Tier **{tier}** · {_git_line(provenance)} · generated {results['generated']} · "
            f"**{n_pass} passed / {len(cases)} cases**", ""]
+    out += _commit_lines(results)
     missing = provenance.get("not_in_report") or []
     if missing:
         out += ["> **Not in this report** (never run at this tier, no cached result): "
@@ -177,17 +196,22 @@ def _provenance_section(p: dict[str, Any], results: dict[str, Any]) -> list[str]
            f"({cpu.get('usable_cores')} usable)",
            f"- report built in {p.get('report_wall_time_s')} s; the full record is "
            "`provenance.json`", "",
-           "| case | inputs hash | result | computed at | wall time (s) |",
-           "|---|---|---|---|---|"]
+           "| case | inputs hash | result | computed at | commit | wall time (s) |",
+           "|---|---|---|---|---|---|"]
     for cid, c in p.get("cases", {}).items():
         out.append(f"| `{cid}` | `{c.get('inputs_hash')}` | {c.get('status')} | "
-                   f"{c.get('computed_at')} | {c.get('wall_time_s')} |")
+                   f"{c.get('computed_at')} | "
+                   f"{_short(c.get('computed_commit'), c.get('computed_dirty'))} | "
+                   f"{c.get('wall_time_s')} |")
     commit = (g.get("short") or "unknown")
     out += ["", "## How to cite", "",
             f"Cite a table by report version, commit and table id, e.g. \"verification "
             f"report v{results['version']}, commit {commit}, table T-…\". The CSV of each "
-            "table is the data; the `.tex` file is ready for a paper.", ""]
-    return out
+            "table is the data; the `.tex` file is ready for a paper."]
+    if _commit_lines(results):
+        out[-1] += (" A case computed at another commit (listed in the header) is cited with "
+                    "its own commit.")
+    return out + [""]
 
 
 def render_index(entries: list[tuple[str, dict[str, Any]]]) -> str:

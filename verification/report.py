@@ -444,8 +444,8 @@ def _publish(tmp: Path, published: Path, reports_dir: Path, version: str) -> Non
         os.rename(tmp, published)
 
 
-def write_index(reports_dir: Path) -> Path:
-    """Regenerate ``reports/index.md`` from every published version folder (atomically)."""
+def index_text(reports_dir: Path) -> str:
+    """``index.md`` of a tier folder: every published version folder, newest first."""
     entries = []
     for v, folder in version_folders(reports_dir).items():
         res = _load_json(folder / "results.json") or {}
@@ -454,4 +454,87 @@ def write_index(reports_dir: Path) -> Path:
         entries.sort(key=lambda e: _version_key(e[0]), reverse=True)
     except TypeError:
         entries.sort(key=lambda e: e[0], reverse=True)
-    return write_text(reports_dir / "index.md", render_index(entries))
+    return render_index(entries)
+
+
+def write_index(reports_dir: Path) -> Path:
+    """Regenerate ``<reports_dir>/index.md`` from every published version folder
+    (atomically)."""
+    return write_text(reports_dir / "index.md", index_text(reports_dir))
+
+# ---------------------------------------------------------------------------------------
+# staleness: does a published report still match the code?
+
+# what each part of provenance.case_inputs is, for a reader told that it changed
+_INPUT_PARTS = {
+    "case_id": "case id",
+    "tier": "tier",
+    "params": "params (the tier's parameters)",
+    "case_source_sha256": "case source (its module in verification/cases/)",
+    "core.version": "package version",
+    "core.sources_sha256": "core sources (core/**/*.py)",
+    "tools_sha256": "tools (the verification helper modules)",
+    "scenes_sha256": "scenes (scenes/**/*.toml)",
+}
+
+
+def _flat(inputs: dict[str, Any]) -> dict[str, Any]:
+    """``{"core": {"version": v}}`` -> ``{"core.version": v}``, in JSON terms (tuples are
+    lists) so that recorded and current inputs compare like for like."""
+    out: dict[str, Any] = {}
+    for key, value in json.loads(json.dumps(inputs, sort_keys=True, default=repr)).items():
+        if isinstance(value, dict) and key != "params":
+            out.update({f"{key}.{k}": v for k, v in value.items()})
+        else:
+            out[key] = value
+    return out
+
+
+def changed_inputs(recorded: dict[str, Any] | None, current: dict[str, Any]) -> list[str]:
+    """Which components of the case inputs differ (readable names)."""
+    if not isinstance(recorded, dict):
+        return ["unknown (provenance.json records no inputs for it)"]
+    old, new = _flat(recorded), _flat(current)
+    keys = [k for k in new if k not in old] + list(old)
+    return [_INPUT_PARTS.get(k, k) for k in dict.fromkeys(keys) if old.get(k) != new.get(k)]
+
+
+def stale_report_problems(folder: Path, tier: str, registry: Mapping[str, Case],
+                          root: Path = prov.ROOT, *, complete: bool = True) -> list[str]:
+    """Why the published report in ``folder`` no longer matches the code at ``root``: a
+    case whose recorded inputs hash differs from :func:`provenance.inputs_hash` now (with
+    what changed and the command that rebuilds it), a case that is no longer registered,
+    and, when ``complete`` (the quick tier: the report holds every case), a registered case
+    the report lacks. Empty when the report is current."""
+    prov.clear_caches()
+    name = folder.relative_to(root) if folder.is_relative_to(root) else folder
+    tier_flag = "--tier full " if tier == "full" else ""
+    rebuild = "nox -s verify" + (" -- --tier full" if tier == "full" else "")
+    results = _load_json(folder / "results.json")
+    if results is None:
+        return [f"{name}: no report there (no readable results.json); build it: {rebuild}"]
+    if results.get("tier") != tier:
+        return [f"{name}: a {results.get('tier')!r} report where a {tier!r} one belongs; "
+                f"rebuild it: {rebuild}"]
+    recorded_inputs = (_load_json(folder / "provenance.json") or {}).get("cases", {})
+    cases = results.get("cases", {})
+    problems = []
+    for cid in sorted(cases):
+        fix = f"nox -s verify -- {tier_flag}--cases {cid}"
+        if cid not in registry:
+            problems.append(f"{name}: case `{cid}` is in the report but no longer registered; "
+                            f"rebuild the report: {rebuild}")
+            continue
+        current = prov.inputs_hash(registry[cid], tier, root)
+        recorded = cases[cid].get("inputs_hash")
+        if recorded != current:
+            what = changed_inputs((recorded_inputs.get(cid) or {}).get("inputs"),
+                                  prov.case_inputs(registry[cid], tier, root))
+            problems.append(f"{name}: case `{cid}` is stale: recorded inputs hash {recorded}, "
+                            f"current {current} (changed: {', '.join(what) or 'unknown'}); "
+                            f"fix: {fix}")
+    if complete:
+        problems += [f"{name}: registered case `{cid}` is not in the report; fix: "
+                     f"nox -s verify -- {tier_flag}--cases {cid}"
+                     for cid in sorted(set(registry) - set(cases))]
+    return problems

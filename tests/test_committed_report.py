@@ -1,0 +1,154 @@
+"""The committed reports match the code (issue 14, item 6).
+
+- ``reports/index.md`` and ``reports/full/index.md`` list exactly the version folders
+  present (the index is what the builder would write now).
+- The committed report of the package's current version (``reports/v<version>/``, quick
+  tier, every registered case; ``reports/full/v<version>/`` when it exists, a subset
+  allowed) has no case whose recorded inputs hash differs from the one the code gives now:
+  a citable table always matches its commit. Reports of older versions are historical
+  (tied to their own commit) and not checked.
+
+The checker itself (:func:`verification.report.stale_report_problems`) is tested on reports
+built from fake cases in tmp folders.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from verification import case as case_mod
+from verification import provenance as prov
+from verification.case import register
+from verification.report import build_report, index_text, stale_report_problems
+
+ROOT = prov.ROOT
+
+
+# ---------------------------------------------------------------------------------------
+# the checker, on fake cases
+
+
+def fake_small(ctx):
+    ctx.metric("x", ctx.params["x"])
+    ctx.check("x_small", ctx.params["x"], "<", 0.5)
+
+
+@pytest.fixture
+def fakes():
+    saved = dict(case_mod._REGISTRY)
+    for cid in ("fake-a", "fake-b"):
+        register(cid, title=cid, reference="none: a test double",
+                 params={"quick": {"x": 0.1}, "full": {"x": 0.2}})(fake_small)
+    yield {k: case_mod._REGISTRY[k] for k in ("fake-a", "fake-b")}
+    case_mod._REGISTRY.clear()
+    case_mod._REGISTRY.update(saved)
+
+
+@pytest.fixture
+def project(tmp_path):
+    """A tiny project root (pyproject, core/, scenes/) and where its reports go."""
+    root = tmp_path / "project"
+    (root / "core").mkdir(parents=True)
+    (root / "verification").mkdir()
+    (root / "scenes").mkdir()
+    (root / "pyproject.toml").write_text('[project]\nname = "x"\nversion = "0.1.0"\n')
+    (root / "core" / "solver.py").write_text("ANSWER = 42\n")
+    return root
+
+
+def publish(cases, root, tier="quick"):
+    out = build_report(tier, cases=cases, reports_dir=root / "reports", root=root,
+                       cache_dir=root / "cache", progress=False, echo=None)
+    return out.folder
+
+
+def test_a_fresh_report_is_current(fakes, project):
+    folder = publish(fakes, project)
+    assert stale_report_problems(folder, "quick", fakes, project) == []
+
+
+def test_changed_params_name_the_case_hashes_component_and_fix(fakes, project):
+    folder = publish(fakes, project)
+    old = prov.inputs_hash(fakes["fake-a"], "quick", project)
+    changed = dict(fakes, **{"fake-a": dataclasses.replace(
+        fakes["fake-a"], params={"quick": {"x": 0.3}, "full": {"x": 0.2}})})
+    new = prov.inputs_hash(changed["fake-a"], "quick", project)
+    assert stale_report_problems(folder, "quick", changed, project) == [
+        f"reports/v0.1.0: case `fake-a` is stale: recorded inputs hash {old}, current {new} "
+        "(changed: params (the tier's parameters)); fix: nox -s verify -- --cases fake-a"]
+
+
+def test_changed_core_scenes_or_case_source_are_named(fakes, project):
+    folder = publish(fakes, project)
+    (project / "core" / "solver.py").write_text("ANSWER = 43\n")
+    (project / "scenes" / "a.toml").write_text("[run]\n")
+    problems = stale_report_problems(folder, "quick", fakes, project)
+    assert [p.split("`")[1] for p in problems] == ["fake-a", "fake-b"]
+    assert all("(changed: core sources (core/**/*.py), scenes (scenes/**/*.toml))" in p
+               for p in problems)
+
+    folder = publish(fakes, project)  # current again
+    moved = dict(fakes, **{"fake-b": dataclasses.replace(fakes["fake-b"], module="json")})
+    (problem,) = stale_report_problems(folder, "quick", moved, project)
+    assert problem.startswith("reports/v0.1.0: case `fake-b` is stale")
+    assert "(changed: case source (its module in verification/cases/))" in problem
+
+
+def test_missing_and_unregistered_cases(fakes, project):
+    folder = publish({"fake-a": fakes["fake-a"]}, project)
+    # the quick report holds every registered case; a full report may hold a subset
+    assert stale_report_problems(folder, "quick", fakes, project) == [
+        "reports/v0.1.0: registered case `fake-b` is not in the report; "
+        "fix: nox -s verify -- --cases fake-b"]
+    assert stale_report_problems(folder, "quick", fakes, project, complete=False) == []
+    assert stale_report_problems(folder, "quick", {}, project) == [
+        "reports/v0.1.0: case `fake-a` is in the report but no longer registered; "
+        "rebuild the report: nox -s verify"]
+    assert stale_report_problems(project / "reports" / "v9", "quick", fakes, project) == [
+        "reports/v9: no report there (no readable results.json); build it: nox -s verify"]
+
+
+def test_full_tier_fix_names_the_tier(fakes, project):
+    folder = publish(fakes, project, tier="full")
+    (project / "core" / "solver.py").write_text("ANSWER = 43\n")
+    problems = stale_report_problems(folder, "full", fakes, project, complete=False)
+    assert problems and all(p.endswith(f"fix: nox -s verify -- --tier full --cases {c}")
+                            for p, c in zip(problems, ["fake-a", "fake-b"], strict=True))
+    assert stale_report_problems(folder, "quick", fakes, project) == [
+        "reports/v0.1.0: a 'full' report where a 'quick' one belongs; rebuild it: "
+        "nox -s verify"]
+
+
+# ---------------------------------------------------------------------------------------
+# the committed reports
+
+
+@pytest.mark.parametrize("tier_dir", ["reports", "reports/full"])
+def test_committed_index_lists_exactly_the_version_folders(tier_dir):
+    folder = ROOT / tier_dir
+    assert (folder / "index.md").read_text() == index_text(folder), (
+        f"{tier_dir}/index.md does not list exactly the version folders of {tier_dir}/: "
+        "the builder rewrites it with every report; commit it with the report")
+
+
+def _current_reports() -> list[tuple[Path, str, bool]]:
+    version = prov.package_version()
+    out = [(ROOT / "reports" / f"v{version}", "quick", True)]
+    full = ROOT / "reports" / "full" / f"v{version}"
+    if full.is_dir():
+        out.append((full, "full", False))
+    return out
+
+
+def test_committed_report_of_the_current_version_matches_the_code():
+    from verification.case import discover
+
+    registry = discover()
+    problems = [p for folder, tier, complete in _current_reports()
+                for p in stale_report_problems(folder, tier, registry, complete=complete)]
+    assert not problems, ("the committed report no longer matches the code (rebuild the "
+                          "cases named, from a clean checkout, and commit the report):\n"
+                          + "\n".join(problems))

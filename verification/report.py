@@ -3,11 +3,15 @@
     python -m verification report [--tier quick|full] [--cases ID,...] [--fresh]
 
 For each selected case: reuse the cached record when the case's inputs hash is unchanged
-(:mod:`verification.cache`), otherwise run it. Cases not selected by ``--cases`` are kept
-from the existing report of the same version (same tier), or taken from the cache, so the
-report stays complete. Everything is written into a temporary sibling folder and swapped in
-atomically: an interrupted run never leaves a half-written report. Then
-``reports/index.md`` is regenerated from the version folders.
+and its files match their recorded hashes (:mod:`verification.cache`), otherwise run it.
+Cases not selected by ``--cases`` are kept from the existing report of the same version
+(same tier) when their files match the hashes that report recorded (``files_sha256``), or
+taken from the cache, so the report stays complete; a damaged one is never copied as it is.
+Each record carries the commit it was computed at (``computed_commit``). Everything is
+written into a temporary sibling folder and swapped in atomically: an interrupted run never
+leaves a half-written report. Then the tier folder's ``index.md`` is regenerated from the
+version folders (also after a failed build). :func:`stale_report_problems` says whether a
+published report still matches the code (the gate of ``tests/test_committed_report.py``).
 
 Layout of the folder (VERIFICATION.md): ``report.md``, ``report.html`` (self-contained),
 ``results.json``, ``provenance.json``, ``tables/<id>.{csv,md,tex}``, ``figures/*.png``.

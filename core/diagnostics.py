@@ -10,6 +10,20 @@
   lubrication theory predicts on its own.
 - ``e = -V_r / V_t``; ``t_c``: contact duration; ``Re = rho_f D |V_t| / mu``,
   ``St = rho* D |V_t| / (9 mu)`` with ``rho* = rho_p + C_M rho_f`` (``C_M = 1``).
+
+What a number means depends on why the run stopped (``status``, ``message``; the vocabulary
+of ``scenes/README.md``, "Results of a run"), so a run that did not measure ``e`` never shows
+one:
+
+- ``e`` (with ``minus_Vr_over_Vc`` and ``tc_Vt_over_D``) is a number only when the run
+  measured it: a finished run whose contact ended (``e = -V_r/V_t``), or a finished run that
+  settled without contact (``e = 0``: the seed's "no rebound"). Anything else (no contact
+  yet, still in contact, a limit or an interrupt before the stop condition, a failure) gives
+  NaN (``null`` in ``results.json``). ``e_reason`` says which.
+- ``Vc_over_Vt`` is a number with a contact onset, 0 for a settled run, NaN otherwise.
+- ``V_t`` (and ``Re``, ``St``) is NaN without contact when the fastest sample is the last one
+  and there is no plateau: the body was still accelerating, it has no terminal velocity
+  yet. ``V_t_reason`` says how ``V_t`` was taken.
 """
 
 from __future__ import annotations
@@ -24,6 +38,9 @@ PLATEAU_TOL = 0.01
 PLATEAU_SPAN = 2.0
 # gaps (in R) at which the approach velocity is recorded
 APPROACH_GAPS = {"V_gap_1R": 1.0, "V_gap_0p1R": 0.1}
+# e_reason of a measured e starts with one of these (every other reason means e = NaN)
+MEASURED = ("measured", "settled")
+FAILURES = ("blow-up", "unstable-dt", "wall-reached", "refused", "not-converged")
 
 
 def velocity_at_gap(gap: np.ndarray, v: np.ndarray, level: float) -> float:
@@ -40,7 +57,11 @@ def velocity_at_gap(gap: np.ndarray, v: np.ndarray, level: float) -> float:
 
 
 def derived_results(series: dict[str, np.ndarray], events: list, *, radius: float,
-                    rho_p: float, rho_f: float, mu: float, C_M: float = 1.0) -> dict[str, Any]:
+                    rho_p: float, rho_f: float, mu: float, C_M: float = 1.0,
+                    status: str = "finished", message: str = "",
+                    has_contact: bool = True) -> dict[str, Any]:
+    """The derived results of a free body's run; ``status``, ``message``: why the run
+    stopped (see the module docstring: they decide whether ``e`` was measured)."""
     t, v = series["t"], series["v"]
     onset = next((e for e in events if e.kind == "onset"), None)
     end = next((e for e in events if e.kind == "end"), None)
@@ -48,6 +69,7 @@ def derived_results(series: dict[str, np.ndarray], events: list, *, radius: floa
     out: dict[str, Any] = {}
     if not np.any(before) or np.min(v[before]) >= 0.0:
         out["V_t"] = math.nan
+        out["V_t_reason"] = "the body never moved toward the wall before the stop"
     else:
         k = int(np.argmin(np.where(before, v, np.inf)))
         vt = float(v[k])
@@ -58,6 +80,10 @@ def derived_results(series: dict[str, np.ndarray], events: list, *, radius: floa
         out["plateau"] = bool(np.any(near) and (t[near].max() - t[near].min()) >= span)
         out["Re"] = rho_f * D * abs(vt) / mu
         out["St"] = (rho_p + C_M * rho_f) * D * abs(vt) / (9.0 * mu)
+        measured, out["V_t_reason"] = _terminal_velocity_reason(
+            out["plateau"], onset is not None, k == int(np.flatnonzero(before)[-1]))
+        if not measured:
+            out["V_t"] = out["Re"] = out["St"] = math.nan
     out["contact"] = onset is not None
     out["rebounded"] = end is not None and end.v > 0.0
     out["V_c"] = float(onset.v) if onset is not None else math.nan
@@ -77,9 +103,62 @@ def derived_results(series: dict[str, np.ndarray], events: list, *, radius: floa
                                    and out["V_c"] != 0.0 else math.nan)  # released at rest
         out["tc_Vt_over_D"] = (out["t_c"] * abs(vt) / (2.0 * radius)
                                if end is not None and math.isfinite(vt) else math.nan)
+    t_stop = float(t[-1]) if t.size else 0.0
+    out["e_reason"] = _e_reason(status, message, onset is not None, end is not None,
+                                has_contact, math.isfinite(vt), t_stop)
+    if not out["e_reason"].startswith(MEASURED):
+        # not measured: no number, however the formulas above came out
+        out["e"] = math.nan
+        for key in ("minus_Vr_over_Vc", "tc_Vt_over_D"):
+            if key in out:
+                out[key] = math.nan
+        if onset is None:
+            out["Vc_over_Vt"] = math.nan
     gap = series["gap"]
     for key, level in APPROACH_GAPS.items():
         out[key] = velocity_at_gap(gap[before], v[before], level * radius)
     out["min_gap"] = float(np.min(gap)) if gap.size else math.nan
     out["min_gap_over_R"] = out["min_gap"] / radius
     return out
+
+
+def _terminal_velocity_reason(plateau: bool, contact: bool, fastest_is_last: bool
+                              ) -> tuple[bool, str]:
+    """Whether ``V_t`` was measured, and how (or why not)."""
+    if plateau:
+        return True, "measured: the plateau velocity"
+    if contact:
+        return True, "measured: the peak speed before the contact onset"
+    if fastest_is_last:
+        return False, ("still accelerating when the run stopped (the fastest sample is the "
+                       "last one, no plateau): no terminal velocity")
+    return True, "measured: the peak speed before the body decelerated"
+
+
+def _e_reason(status: str, message: str, onset: bool, end: bool, has_contact: bool,
+              vt_known: bool, t_stop: float) -> str:
+    """Why ``e`` is what it is; starts with one of :data:`MEASURED` when it is a number."""
+    if not has_contact:
+        return "no contact model: there is no rebound to measure"
+    stop = f"{status}: {message} at t = {t_stop:.4g} s" if message else status
+    if status == "finished" and message == "settled":
+        if not vt_known:
+            return "settled without contact, but no terminal velocity was measured"
+        return "settled without contact: no rebound (e = 0)"
+    if status == "finished" and end:
+        if not vt_known:
+            return "no terminal velocity before the contact (V_t unknown)"
+        return "measured: e = -V_r/V_t"
+    if status in FAILURES:
+        return f"the run failed ({status})"
+    if status == "running":
+        return "the run has not stopped yet"
+    if status == "interrupted":
+        where = ("after the contact, before the stop condition" if end
+                 else "in contact" if onset else "before contact")
+        return f"interrupted {where}"
+    if not onset:
+        return f"no contact before the run stopped ({stop})"
+    if not end:
+        return f"in contact when the run stopped ({stop})"
+    return f"the contact ended but the run stopped before its stop condition ({stop})"

@@ -49,6 +49,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from core import atomic
 from core.fluid import FluidState
 from core.grid import Grid
 
@@ -188,11 +189,9 @@ def write_vtr(path: str | Path, grid: Grid, state: FluidState, rho_f: float,
     path = Path(path)
     if path.suffix != ".vtr":
         raise ValueError(f"{path}: a VTK rectilinear grid file ends with .vtr")
-    path.parent.mkdir(parents=True, exist_ok=True)
     mesh = to_pyvista(grid, state, rho_f, extra, body)
-    tmp = path.with_name(path.stem + ".tmp.vtr")
-    mesh.save(str(tmp), binary=True)
-    os.replace(tmp, path)
+    with atomic.atomic_path(path, suffix=".vtr") as tmp:
+        mesh.save(str(tmp), binary=True)
     return path
 
 
@@ -206,7 +205,7 @@ def read_vtr(path: str | Path):
 class PvdCollection:
     """A ``.pvd`` collection (ParaView's time series index) of data files.
 
-    Each :meth:`add` rewrites the XML atomically (temporary file + ``os.replace``), so a
+    Each :meth:`add` rewrites the XML atomically (``core/atomic.py``), so a
     killed run leaves a valid collection of the files written so far. File names are stored
     relative to the ``.pvd``'s directory. ``resume=True`` reads an existing collection (a
     restarted run); :meth:`truncate` drops the entries after a time (those a restarted run
@@ -257,8 +256,7 @@ class PvdCollection:
             ET.SubElement(col, "DataSet", timestep=repr(t), group="", part=str(part), file=f)
         ET.indent(root)
         text = '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        _atomic_text(self.path, text)
+        atomic.write_text(self.path, text)
 
 
 # --- raw fields, series, JSON -------------------------------------------------------------------
@@ -268,16 +266,14 @@ def write_fields_npz(path: str | Path, grid: Grid, state: FluidState, rho_f: flo
     """The raw padded fields (``u, v, p`` kinematic, ``t``, ``step``), the face coordinates
     and the body position, atomically. :func:`read_fields_npz` reads them back."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     d: dict[str, Any] = {"u": state.u, "v": state.v, "p": state.p, "t": np.array(state.t),
                          "step": np.array(state.step), "x_faces": grid.x.faces,
                          "y_faces": grid.y.faces, "rho_f": np.array(float(rho_f))}
     disc = _as_disc(body)
     if disc is not None:
         d["body"] = np.array([disc.x, disc.y, disc.radius])
-    tmp = path.with_name(path.stem + ".tmp.npz")
-    np.savez(tmp, **d)
-    os.replace(tmp, path)
+    with atomic.atomic_path(path, suffix=".npz") as tmp:
+        np.savez(tmp, **d)
     return path
 
 
@@ -301,10 +297,8 @@ def write_series_csv(path: str | Path, series: Mapping[str, Sequence[float]],
         lengths = {k: c.size for k, c in zip(keys, cols, strict=True)}
         raise ValueError(f"series columns of different lengths: {lengths}")
     rows = np.column_stack(cols) if cols and cols[0].size else np.empty((0, len(keys)))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    np.savetxt(tmp, rows, delimiter=",", header=",".join(keys), comments="", fmt="%.17g")
-    os.replace(tmp, path)
+    with atomic.atomic_path(path) as tmp:
+        np.savetxt(tmp, rows, delimiter=",", header=",".join(keys), comments="", fmt="%.17g")
     return path
 
 
@@ -321,10 +315,7 @@ def read_series_csv(path: str | Path) -> dict[str, np.ndarray]:
 
 def write_json(path: str | Path, obj: Any) -> Path:
     """JSON (sorted keys, NaN/inf as null), atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_text(path, json.dumps(_jsonable(obj), indent=2, sort_keys=True) + "\n")
-    return path
+    return atomic.write_json(path, _jsonable(obj))
 
 
 def _jsonable(x: Any) -> Any:
@@ -341,12 +332,6 @@ def _jsonable(x: Any) -> Any:
     if isinstance(x, float) and not math.isfinite(x):
         return None
     return x
-
-
-def _atomic_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 # --- PNG snapshots ------------------------------------------------------------------------------
@@ -550,9 +535,8 @@ def _png_pyvista(path, xf, yf, val, label, cmap, boxes, clims, discs, lines, pan
             pl.camera.position = (cx, cy - 0.1 * scale, 10.0 * span)
             pl.camera.up = (0.0, 1.0, 0.0)
             pl.camera.parallel_scale = scale
-        tmp = path.with_name(path.stem + ".tmp.png")
-        pl.screenshot(str(tmp))
-        os.replace(tmp, path)
+        with atomic.atomic_path(path, suffix=".png") as tmp:
+            pl.screenshot(str(tmp))
     finally:
         pl.close()
 
@@ -584,9 +568,8 @@ def _png_matplotlib(path, xf, yf, val, label, cmap, boxes, clims, discs, lines, 
         ax.tick_params(labelsize=7)
         fig.colorbar(qm, ax=ax, orientation="horizontal", fraction=0.05, pad=0.08,
                      label=label)
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=dpi, format="png")
-    os.replace(tmp, path)
+    with atomic.atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
 
 
 def rendering_check() -> dict[str, Any]:

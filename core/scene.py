@@ -39,7 +39,10 @@ from core import drag
 
 MIN_GAP_CELLS = 4  # fewest cells across the contact cut-off eta R that a scene may have
 GAP_CELLS_ADVISED = 20  # the seed's resolution of the gap; fewer is accepted with a warning
-BYTES_PER_CELL = 200  # memory estimate of the solver per grid cell (fields, operators, work)
+# memory estimate of the solver per grid cell (fields, operators, factorizations, work):
+# the peak resident size measured over the first steps is 330-440 bytes per cell from 4e4
+# to 1e6 cells (uniform and rebound grids, with and without a body)
+BYTES_PER_CELL = 500
 SIDES = ("left", "right", "bottom", "top")
 SIDE_KINDS = ("wall", "symmetry", "periodic")
 DOF_NAMES = ("x", "y", "rotation")
@@ -712,6 +715,11 @@ class Scene:
         nx, ny = grid_shape(self)
         return nx * ny
 
+    @property
+    def memory_estimate(self) -> int:
+        """Bytes the solver will hold for this grid (``BYTES_PER_CELL`` per cell)."""
+        return self.n_cells * BYTES_PER_CELL
+
 
 def resolved_viscosity(scene: Scene) -> float:
     """Same as :attr:`Scene.fluid_viscosity`."""
@@ -964,8 +972,8 @@ def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact
     n = nx * ny
     if n > grid.max_cells:
         err.append(f"[grid] max_cells = {grid.max_cells:_}: the grid has {nx:_} x {ny:_} = "
-                   f"{n:_} cells (about {_bytes(n * BYTES_PER_CELL)} at ~{BYTES_PER_CELL} "
-                   f"bytes per cell); coarsen it ({_coarsen_hint(grid.kind)}) or raise "
+                   f"{n:_} cells (about {format_bytes(n * BYTES_PER_CELL)} at ~{BYTES_PER_CELL} "
+                   f"bytes per cell); coarsen it ({coarsen_hint(grid.kind)}) or raise "
                    "max_cells if the machine has the memory")
     if contact is None or body is None:
         return
@@ -1000,14 +1008,16 @@ def _check_gap_cells(grid: GridSpec, err: list[str], warn: list[str]) -> None:
                     "under-resolved")
 
 
-def _coarsen_hint(kind: str) -> str:
+def coarsen_hint(kind: str) -> str:
+    """Which keys of a grid ``kind`` make it coarser."""
     return {"uniform": "lower nx, ny",
             "banded": "larger h in x_bands / y_bands, or a larger ratio",
             "rebound": "lower cells_per_diameter, gap_cells, x_gap_cells_per_radius, or a "
                        "larger ratio"}[kind]
 
 
-def _bytes(n: int) -> str:
+def format_bytes(n: float) -> str:
+    """``n`` bytes as "2.4 GB" (decimal units)."""
     for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
         if n >= size:
             return f"{n / size:.3g} {unit}"
@@ -1030,7 +1040,8 @@ def _check_fluid(fluid: Fluid, body: Body | None, dom: Domain | None, err: list[
                    "give [fluid] viscosity instead")
 
 
-def _check_run(run: Run, body: Body | None, has_contact: bool, err: list[str]) -> None:
+def _check_run(run: Run, body: Body | None, has_contact: bool, err: list[str],
+               warn: list[str]) -> None:
     if run.stop == "rebound":
         if not has_contact:
             err.append('[run] stop = "rebound": needs a [contact] table')
@@ -1040,6 +1051,21 @@ def _check_run(run: Run, body: Body | None, has_contact: bool, err: list[str]) -
         err.append(f"[run] dt = {run.dt!r}: larger than dt_max = {run.dt_max!r}")
     if run.dt is not None and run.dt > run.t_end:
         err.append(f"[run] dt = {run.dt!r}: larger than t_end = {run.t_end!r}")
+    elif run.dt is not None and run.stop != "steady":
+        _warn_forced_dt_steps(run, warn)
+
+
+def _warn_forced_dt_steps(run: Run, warn: list[str]) -> None:
+    """A forced dt whose steps to t_end exceed max_steps: the run stops at max_steps (an
+    incomplete run), say where."""
+    steps = math.ceil(run.t_end / run.dt * (1.0 - 1e-12))
+    if steps <= run.max_steps:
+        return
+    warn.append(f"[run] dt = {run.dt!r}: t_end / dt = {steps:_} steps, more than max_steps = "
+                f"{run.max_steps:_}: the run will stop at max_steps, at t = "
+                f"{run.max_steps * run.dt:.6g} s instead of t_end = {run.t_end!r} s "
+                f"(status \"incomplete\"); raise max_steps to at least {steps:_}, raise dt "
+                "or lower t_end")
 
 
 # --- entry points ---------------------------------------------------------------------------
@@ -1111,7 +1137,7 @@ def parse_scene(data: Mapping[str, Any], source: str | None = None) -> Scene:
     if objs["fluid"] is not None:
         _check_fluid(objs["fluid"], body, dom, err)
     if objs["run"] is not None:
-        _check_run(objs["run"], body, contact_given, err)
+        _check_run(objs["run"], body, contact_given, err, warn)
         out = objs["output"]
         if out is not None and any(t > objs["run"].t_end for t in out.snapshot_times):
             warn.append(f"[output] snapshot_times: times after [run] t_end = "

@@ -16,20 +16,33 @@ The time step adapts to the advective CFL, to the body's displacement across the
 size, and to contact (``alpha T_H / N_c`` while in or entering contact). Non-finite fields
 or a runaway CFL stop the run at once with the step, time and place; the last good
 checkpoint is kept.
+
+Why a run stopped is its ``status`` (the vocabulary of ``scenes/README.md``, "Results of a
+run"): ``"finished"`` when the scene's own stop condition was met (``message``: "rebound",
+"settled", "steady", or "t_end" with ``stop = "t_end"``), ``"incomplete"`` when a limit came
+first (``message``: "t_end", "max_steps" or "wall_time_limit"), the kind of the
+``SimulationError`` for a failure; the command line adds "running" and "interrupted". The
+derived results (``core/diagnostics.py``) give ``e`` only when the run measured it.
+
+Checkpoints (``save_checkpoint``, ``load_checkpoint``) hold everything a resumed run needs
+to continue bit for bit; :func:`read_checkpoint` refuses a damaged file, one that is not a
+checkpoint, or one of another grid, with a :class:`CheckpointError` that says so.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import time
+import zipfile
+import zlib
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from core import atomic
 from core.body import BodyState, ContactEvent, RigidDisc
 from core.boundaries import Boundaries
 from core.contact import SpringContact
@@ -47,6 +60,18 @@ GROWTH = 1.2  # largest step-to-step growth of dt (keeps AB2 variable-step accur
 HOLD = 1.25  # dt is kept until the limits allow this much more
 SHRINK = 0.9  # a dt that must decrease goes this much below its limit
 APPROACH_STEPS = 3.0  # steps, at least, from the current gap to contact onset
+# the scene's own stop conditions, per [run] stop: reaching one finishes a run
+STOP_CONDITIONS = {"t_end": ("t_end",), "rebound": ("rebound", "settled"),
+                   "steady": ("steady",)}
+LIMITS = ("t_end", "max_steps", "wall_time_limit")  # a limit first: the run is incomplete
+# arrays every checkpoint has (series_<key> for each SERIES_KEYS column too)
+CHECKPOINT_KEYS = ("fluid_u", "fluid_v", "fluid_p", "fluid_t", "fluid_step", "F_h", "S_int",
+                   "dt_prev", "peak_speed", "wall_time")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file that cannot be resumed from; the message names the file, the cause
+    and what to do."""
 
 
 class SimulationError(RuntimeError):
@@ -102,12 +127,20 @@ class Simulation:
     status: str = "running"
     message: str = ""
     wall_time: float = 0.0
+    setup_time: float | None = None  # wall time of from_scene (and a checkpoint's load)
     _cfl_at: int = -1
     _cfl_value: float = 0.0
 
     # --- construction ----------------------------------------------------------------------
     @classmethod
     def from_scene(cls, scene) -> Simulation:
+        t0 = time.perf_counter()
+        sim = cls._build(scene)
+        sim.setup_time = time.perf_counter() - t0
+        return sim
+
+    @classmethod
+    def _build(cls, scene) -> Simulation:
         from core.scene import build_grid
 
         grid = build_grid(scene)
@@ -347,6 +380,12 @@ class Simulation:
 
     # --- stop conditions -------------------------------------------------------------------
     def _finished(self, last_F: float | None) -> str | None:
+        """Why the run stops after this step (None: it goes on). The scene's own stop
+        condition is checked first, so a rebound at the step that also reaches a limit
+        counts as a rebound."""
+        return self._stop_condition(last_F) or self._limit_reached()
+
+    def _limit_reached(self) -> str | None:
         st, s = self.settings, self.state
         if s.t >= st.t_end * (1 - 1e-12) and st.stop != "steady":
             return "t_end"
@@ -354,6 +393,17 @@ class Simulation:
             return "max_steps"
         if st.wall_time_limit is not None and self.wall_time >= st.wall_time_limit:
             return "wall_time_limit"
+        return None
+
+    def stopped_as(self, reason: str) -> str:
+        """The status of a run that stopped for ``reason``: "finished" for the scene's own
+        stop condition, "incomplete" for a limit reached before it."""
+        return "finished" if reason in STOP_CONDITIONS[self.settings.stop] else "incomplete"
+
+    def _stop_condition(self, last_F: float | None) -> str | None:
+        st, s = self.settings, self.state
+        if st.stop == "t_end" and s.t >= st.t_end * (1 - 1e-12):
+            return "t_end"
         b = self.body
         if st.stop == "rebound" and b is not None:
             ev = b.events
@@ -390,40 +440,63 @@ class Simulation:
                    bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s [{elapsed}<{remaining}]"
                               "{postfix}")
         bar.update(self.state.t)
-        last_F = None
         fw = field_writer(self, out)  # None unless [output] fields_every / snapshot_times
         if fw is not None:
             fw.start(self)
         try:
-            while True:
-                dt = self.step()
-                if fw is not None:
-                    fw.after_step(self)
-                self.wall_time = time.perf_counter() - t_start
-                if self.state.step % st.series_every == 0:
-                    self.record(dt)
-                bar.update(dt)
-                if progress and self.state.step % 20 == 0 and self.body is not None:
-                    bs = self.body_state
-                    bar.set_postfix_str(f"y/R={bs.y / self.body.radius:.4g} "
-                                        f"V={bs.v:.3g} dt={dt:.2e}")
-                if out is not None and st.checkpoint_every and \
-                        self.state.step % st.checkpoint_every == 0:
-                    self.save_checkpoint(out / "checkpoint.npz")
-                reason = self._finished(last_F)
-                last_F = float(self.F_h[1]) if self.body is not None else \
-                    float(np.max(np.abs(self.state.v)))
-                if reason is not None:
-                    self.status, self.message = "finished", reason
-                    break
+            if not self._stopped_at_resume():
+                self._loop(out, fw, bar, t_start, progress)
         except SimulationError as exc:
             self.status, self.message = exc.kind, str(exc)
+            self.wall_time = time.perf_counter() - t_start  # a failed step took time too
             bar.close()
             if out is not None:
                 self._write(out)
             raise
+        except BaseException:  # an interrupt or a write error: the caller reports it
+            self.wall_time = time.perf_counter() - t_start
+            bar.close()
+            raise
         bar.close()
         return self._write(out) if out is not None else self.results()
+
+    def _stopped_at_resume(self) -> bool:
+        """A resumed run checks its stop first, as the uninterrupted run did right after
+        saving the checkpoint (that check also counts the checkpoint step's speed in the
+        peak speed): a checkpoint taken at the stop returns at once, without a step of
+        zero length."""
+        if self.state.step == 0:
+            return False
+        reason = self._finished(None)
+        if reason is not None:
+            self.status, self.message = self.stopped_as(reason), reason
+        return reason is not None
+
+    def _loop(self, out: Path | None, fw, bar, t_start: float, progress: bool) -> None:
+        """Step until a stop reason; sets ``status`` and ``message``."""
+        st = self.settings
+        last_F = None
+        while True:
+            dt = self.step()
+            if fw is not None:
+                fw.after_step(self)
+            self.wall_time = time.perf_counter() - t_start
+            if self.state.step % st.series_every == 0:
+                self.record(dt)
+            bar.update(dt)
+            if progress and self.state.step % 20 == 0 and self.body is not None:
+                bs = self.body_state
+                bar.set_postfix_str(f"y/R={bs.y / self.body.radius:.4g} "
+                                    f"V={bs.v:.3g} dt={dt:.2e}")
+            if out is not None and st.checkpoint_every and \
+                    self.state.step % st.checkpoint_every == 0:
+                self.save_checkpoint(out / "checkpoint.npz")
+            reason = self._finished(last_F)
+            last_F = float(self.F_h[1]) if self.body is not None else \
+                float(np.max(np.abs(self.state.v)))
+            if reason is not None:
+                self.status, self.message = self.stopped_as(reason), reason
+                return
 
     def _run_steady(self, out: Path | None) -> dict[str, Any]:
         from core.steady import steady_stokes
@@ -465,28 +538,28 @@ class Simulation:
             res["timings"] = self.fluid.timings.as_dict()
             if self.ibm is not None:
                 res["timings"]["ibm_box_solves"] = self.ibm.box_solve_time
+            if self.setup_time is not None:  # wall seconds, like wall_time_s
+                res["timings"]["setup_wall_s"] = self.setup_time
         if self.body is not None:
             b = self.body
             res["events"] = [asdict(e) for e in b.events]
             res["F_h"] = [float(f) for f in self.F_h]
             if b.motion == "free":
                 res.update(derived_results(self.series_arrays(), b.events, radius=b.radius,
-                                           rho_p=b.density, rho_f=self.rho_f, mu=self.mu))
+                                           rho_p=b.density, rho_f=self.rho_f, mu=self.mu,
+                                           status=self.status, message=self.message,
+                                           has_contact=b.contact is not None))
         if hasattr(self, "steady_info"):
             res["steady"] = self.steady_info
         return _plain(res)
 
     def _write(self, out: Path) -> dict[str, Any]:
-        out.mkdir(parents=True, exist_ok=True)
+        """``results.json`` and ``series.csv`` under ``out``, each atomically."""
+        from core.io import write_series_csv
+
         res = self.results()
-        _atomic_write(out / "results.json", json.dumps(res, indent=2, sort_keys=True) + "\n")
-        ser = self.series_arrays()
-        header = ",".join(SERIES_KEYS)
-        rows = np.column_stack([ser[k] for k in SERIES_KEYS]) if ser["t"].size else \
-            np.empty((0, len(SERIES_KEYS)))
-        tmp = out / "series.csv.tmp"
-        np.savetxt(tmp, rows, delimiter=",", header=header, comments="", fmt="%.17g")
-        os.replace(tmp, out / "series.csv")
+        atomic.write_json(out / "results.json", res)
+        write_series_csv(out / "series.csv", self.series_arrays(), SERIES_KEYS)
         return res
 
     # --- checkpoint / restart --------------------------------------------------------------
@@ -506,25 +579,42 @@ class Simulation:
             for comp, bs in self.ibm._box_solvers.items():
                 d[f"ibm_box_{comp}"] = np.array([bs.ib.start, bs.ib.stop, bs.jb.start,
                                                  bs.jb.stop])
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, **d)
-        os.replace(tmp, path)
+        with atomic.atomic_path(path, suffix=".npz") as tmp:
+            np.savez(tmp, **d)
 
     def load_checkpoint(self, path: str | Path) -> None:
-        with np.load(path, allow_pickle=False) as z:
-            fl = {k[6:]: z[k] for k in z.files if k.startswith("fluid_")}
-            self.state = FluidState.from_arrays(fl)
-            self.F_h, self.S_int = np.array(z["F_h"]), np.array(z["S_int"])
+        """Resume from a checkpoint file (:class:`CheckpointError` if it cannot be)."""
+        self.restore(read_checkpoint(path), path)
+
+    def restore(self, z: dict[str, np.ndarray], path: str | Path = "checkpoint") -> None:
+        """Resume from the arrays of :func:`read_checkpoint`. Everything is checked and
+        decoded first, so a refused checkpoint leaves the simulation as it was."""
+        check_checkpoint(z, self.grid, self.body is not None, path)
+        try:
+            state = FluidState.from_arrays({k[6:]: z[k] for k in z if k.startswith("fluid_")})
             dtp = float(z["dt_prev"])
-            self.dt_prev = None if math.isnan(dtp) else dtp
-            self.peak_speed, self.wall_time = float(z["peak_speed"]), float(z["wall_time"])
-            self.series = {k: [float(x) for x in z[f"series_{k}"]] for k in SERIES_KEYS}
-            if "body_state" in z.files:
-                self.body_state = BodyState(**json.loads(str(z["body_state"])))
-                self.body.events[:] = [ContactEvent(**e) for e in json.loads(str(z["events"]))]
-            if self.ibm is not None:
-                self.ibm.restore_boxes({c: tuple(int(q) for q in z[f"ibm_box_{c}"])
-                                        for c in ("u", "v") if f"ibm_box_{c}" in z.files})
+            series = {k: [float(x) for x in z[f"series_{k}"]] for k in SERIES_KEYS}
+            body_state = events = None
+            if self.body is not None:
+                body_state = BodyState(**json.loads(str(z["body_state"])))
+                events = [ContactEvent(**e) for e in json.loads(str(z["events"]))]
+            boxes = {c: tuple(int(q) for q in z[f"ibm_box_{c}"])
+                     for c in ("u", "v") if f"ibm_box_{c}" in z}
+            scalars = float(z["peak_speed"]), float(z["wall_time"])
+        except (TypeError, ValueError, KeyError) as e:  # JSON or fields of another version
+            raise CheckpointError(f"{path}: not a checkpoint of this solver version "
+                                  f"({type(e).__name__}: {e}); start afresh without "
+                                  "--restart") from None
+        self.state = state
+        self.F_h, self.S_int = np.array(z["F_h"]), np.array(z["S_int"])
+        self.dt_prev = None if math.isnan(dtp) else dtp
+        self.peak_speed, self.wall_time = scalars
+        self.series = series
+        if body_state is not None:
+            self.body_state = body_state
+            self.body.events[:] = events
+        if self.ibm is not None:
+            self.ibm.restore_boxes(boxes)
 
 
 def _plain(x: Any) -> Any:
@@ -541,10 +631,56 @@ def _plain(x: Any) -> Any:
     return x
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+def read_checkpoint(path: str | Path) -> dict[str, np.ndarray]:
+    """The arrays of a checkpoint file, read in full. Raises :class:`CheckpointError` for
+    a file that cannot be read, is damaged or truncated, is not an ``.npz`` archive, or
+    lacks arrays every checkpoint has."""
+    fix = "delete it, or run without --restart to start afresh"
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if not isinstance(z, np.lib.npyio.NpzFile):
+                raise CheckpointError(f"{path}: not a checkpoint .npz (a single .npy array); "
+                                      f"{fix}")
+            data = {k: np.asarray(z[k]) for k in z.files}
+    except CheckpointError:
+        raise
+    except OSError as e:
+        if isinstance(e, IsADirectoryError) or Path(path).is_dir():
+            raise CheckpointError(f"{path}: a folder, not a checkpoint file") from None
+        raise CheckpointError(f"{path}: cannot read it ({e.strerror or e})") from None
+    except (zipfile.BadZipFile, zlib.error, EOFError) as e:
+        raise CheckpointError(f"{path}: damaged or truncated ({type(e).__name__}: {e}); "
+                              f"{fix}") from None
+    except ValueError:  # numpy took the bytes for a pickle, or an array header is broken
+        raise CheckpointError(f"{path}: not a checkpoint .npz (not a zip archive of numpy "
+                              f"arrays); {fix}") from None
+    missing = [k for k in (*CHECKPOINT_KEYS, *(f"series_{k}" for k in SERIES_KEYS))
+               if k not in data]
+    if missing:
+        raise CheckpointError(f"{path}: not a checkpoint of this solver: it lacks "
+                              f"{', '.join(missing)}; {fix}")
+    return data
+
+
+def check_checkpoint(z: dict[str, np.ndarray], grid: Grid, has_body: bool,
+                     path: str | Path = "checkpoint") -> None:
+    """Refuse (:class:`CheckpointError`) the arrays of :func:`read_checkpoint` when they do
+    not fit ``grid`` or the presence of a body: they are another scene's."""
+    want = {"fluid_u": grid.shape_u, "fluid_v": grid.shape_v, "fluid_p": grid.shape_p}
+    for k, shape in want.items():
+        if tuple(z[k].shape) != tuple(shape):
+            raise CheckpointError(
+                f"{path}: another scene's checkpoint: its {k[6:]} field has the shape "
+                f"{tuple(z[k].shape)}, this scene's grid needs {tuple(shape)} "
+                f"({grid.x.n} x {grid.y.n} cells); use another --out or drop --restart")
+    n = {z[f"series_{k}"].shape for k in SERIES_KEYS}
+    if len(n) != 1 or len(next(iter(n))) != 1:
+        raise CheckpointError(f"{path}: damaged: its series columns differ in length")
+    if has_body != ("body_state" in z and "events" in z):
+        what = "has no body state" if has_body else "has a body state"
+        raise CheckpointError(f"{path}: another scene's checkpoint: it {what} and this "
+                              f"scene {'has' if has_body else 'has no'} body; use another "
+                              "--out or drop --restart")
 
 
 def run_scene(scene, out_dir: str | Path | None = None, progress: bool = False,
@@ -553,11 +689,15 @@ def run_scene(scene, out_dir: str | Path | None = None, progress: bool = False,
 
     A run that stops for a stated reason (``SimulationError``: blow-up, wall reached,
     unstable forced step) returns a record with that status instead of raising, so sweeps
-    record it; ``checkpoint`` resumes from a checkpoint file of the same scene.
+    record it; so does a run that a limit stopped before its stop condition (status
+    "incomplete", ``e`` None). ``checkpoint`` resumes from a checkpoint file of the same
+    scene.
     """
+    t0 = time.perf_counter()
     sim = Simulation.from_scene(scene)
     if checkpoint is not None and Path(checkpoint).exists():
         sim.load_checkpoint(checkpoint)
+    sim.setup_time = time.perf_counter() - t0
     try:
         res = sim.run(out_dir=out_dir, progress=progress)
     except SimulationError:

@@ -342,7 +342,8 @@ def test_cli_bad_scene_exits_2_naming_the_key(tmp_path, capsys):
 
 def test_cli_run_restart_and_refusal(tmp_path):
     scene = tmp_path / "small.toml"
-    scene.write_text(SMALL.to_toml())
+    # stop = "t_end": t_end is this scene's stop condition, the run finishes (exit 0)
+    scene.write_text(SMALL.with_overrides(**{"run.stop": "t_end"}).to_toml())
     out = tmp_path / "out"
     p = _cli("run", scene, "--out", out, "--no-progress", "--fields-every", "20", "--vtk",
              "--checkpoint-every", "20")
@@ -378,3 +379,33 @@ def test_cli_run_restart_and_refusal(tmp_path):
     other.write_text(SMALL.with_overrides(**{"body.density": 7000.0}).to_toml())
     p = _cli("run", other, "--out", out, "--restart", "--no-progress")
     assert p.returncode == 2 and "another scene" in p.stderr
+
+
+# --- atomic writes (core/atomic.py) ---------------------------------------------------------
+
+def test_a_writer_that_fails_half_way_leaves_the_old_file_and_no_temporary(tmp_path,
+                                                                         monkeypatch):
+    """checkpoint.npz, series.csv and the fields go through core/atomic.py: a writer that
+    dies half-way (disk full, a kill) leaves the previous file as it was and nothing else."""
+    sim = Simulation.from_scene(SMALL)
+    sim.record(sim.step())
+    ckpt, csv = tmp_path / "checkpoint.npz", tmp_path / "series.csv"
+    sim.save_checkpoint(ckpt)
+    io.write_series_csv(csv, sim.series_arrays())
+    io.write_fields_npz(tmp_path / "f.npz", sim.grid, sim.state, sim.rho_f)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+
+    def half_then_fail(path, *args, **kwargs):
+        Path(path).write_bytes(b"PK\x03\x04 half a file")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez", half_then_fail)
+    monkeypatch.setattr(np, "savetxt", half_then_fail)
+    sim.record(sim.step())
+    for write in (lambda: sim.save_checkpoint(ckpt),
+                  lambda: io.write_series_csv(csv, sim.series_arrays()),
+                  lambda: io.write_fields_npz(tmp_path / "f.npz", sim.grid, sim.state,
+                                              sim.rho_f)):
+        with pytest.raises(OSError, match="No space left"):
+            write()
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before

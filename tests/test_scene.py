@@ -885,3 +885,24 @@ def test_absurd_physical_values_give_a_scene_or_a_scene_error(rho_f, rho_p, g, t
         assert e.errors
     else:
         assert s.fluid_viscosity > 0 and math.isfinite(s.fluid_viscosity)
+
+
+# --- a forced dt and max_steps ------------------------------------------------------------------
+
+def test_a_forced_dt_implying_more_steps_than_max_steps_is_warned():
+    """t_end / dt > max_steps: the run stops at max_steps, long before t_end (an incomplete
+    run); the scene is accepted with a warning saying where it will stop."""
+    quick = _load("seed-rebound-quick")  # t_end = 0.5 s
+    s = quick.with_overrides(**{"run.dt": 1e-4, "run.max_steps": 1000})
+    (w,) = [x for x in s.warnings if x.startswith("[run] dt")]
+    assert w == ("[run] dt = 0.0001: t_end / dt = 5_000 steps, more than max_steps = 1_000: "
+                 "the run will stop at max_steps, at t = 0.1 s instead of t_end = 0.5 s "
+                 '(status "incomplete"); raise max_steps to at least 5_000, raise dt or '
+                 "lower t_end")
+    for fits in ({"run.dt": 1e-4, "run.max_steps": 5000}, {"run.dt": 1e-3},
+                 {"run.max_steps": 10}):  # adaptive dt: the steps are not known
+        assert not any(x.startswith("[run] dt") for x in
+                       quick.with_overrides(**fits).warnings), fits
+    stokes = _load("stokes-cylinder-wall")  # stop = "steady": t_end is not a stop
+    assert not any(x.startswith("[run] dt") for x in stokes.with_overrides(
+        **{"run.dt": stokes.run.t_end / 10, "run.max_steps": 2}).warnings)

@@ -9,6 +9,10 @@ determinism and the physics of the derived results.
   is intact and resumes; the command line exits with code 3. A forced ``[run] dt`` above
   the advective limit stops at once with kind ``"unstable-dt"``, stating the limit.
 - Determinism: two runs of the same scene give identical series and results.
+- Status vocabulary (``run_scene``, the records of sweeps): a limit reached before the stop
+  condition gives "incomplete" with ``e`` None and the reason (no contact yet, in contact,
+  the contact ended before ``after_rebound``), and a still-accelerating body has no ``V_t``;
+  a rebound and a settling keep their numbers (``e = -V_r/V_t`` and ``e = 0``, bitwise).
 - Physics (quick seed scene, St = 40, eta = 0.01): the cylinder rebounds, ``0 < e < 1``,
   ``V_c/V_t`` within 0.1 of the closed form ``1 - St_c/St`` with ``St_c = 8/(3 sqrt 2)
   eta^-1/2`` (seed, appendix; 0.53 at St = 40) evaluated at the *measured* St, the gap stays
@@ -212,7 +216,9 @@ def test_blow_up_names_step_time_and_place_and_keeps_the_checkpoint(tmp_path, mo
     again.load_checkpoint(ckpt)
     assert again.state.step == 20 and again.state.t == sim.series["t"][19]
     res2 = again.run(progress=False)
-    assert res2["status"] == "finished" and res2["steps"] == 30
+    # stopped by max_steps before the rebound: incomplete
+    assert res2["status"] == "incomplete" and res2["message"] == "max_steps"
+    assert res2["steps"] == 30
     assert np.all(np.isfinite(again.state.u))
 
 
@@ -305,3 +311,76 @@ def test_default_cfl_first_step_is_the_body_limit():
     assert sim.settings.cfl == 0.5 and sim.settings.body_cfl == 0.25
     expect = math.sqrt(2.0 * 0.25 * sim._local_spacing() * b.mass / abs(b.buoyant_weight))
     assert sim.choose_dt() == expect
+
+
+# --- (f) status vocabulary -----------------------------------------------------------------------
+
+# SMALL's contact (t_end 2 s, stop = "rebound"): onset at t = 0.02634 s, end at 0.02636 s,
+# stop one contact duration later (after_rebound = 1), 323 steps
+REBOUND = SMALL.with_overrides(**{"run.t_end": 2.0})
+
+
+def test_a_run_cut_short_by_t_end_is_incomplete_without_e():
+    from core.simulation import run_scene
+
+    res = run_scene(SMALL)  # stop = "rebound", t_end = 0.02 s: no contact yet
+    assert res["status"] == "incomplete" and res["message"] == "t_end"
+    assert res["e"] is None and res["Vc_over_Vt"] is None and not res["contact"]
+    assert res["e_reason"] == "no contact before the run stopped (incomplete: t_end at t = " \
+        "0.02 s)"
+    # the fastest sample is the last one: still accelerating, no terminal velocity
+    assert res["V_t"] is None and res["St"] is None and res["Re"] is None
+    assert res["V_t_reason"].startswith("still accelerating when the run stopped")
+    assert res["scene_hash"] == SMALL.hash() and res["timings"]["setup_wall_s"] > 0
+
+
+@pytest.mark.parametrize("t_end, reason", [
+    (0.02635, "in contact when the run stopped (incomplete: t_end at t = 0.02635 s)"),
+    (0.02637, "the contact ended but the run stopped before its stop condition (incomplete: "
+              "t_end at t = 0.02637 s)")])
+def test_a_run_stopped_in_or_just_after_the_contact_has_no_e(t_end, reason):
+    res = Simulation.from_scene(REBOUND.with_overrides(**{"run.t_end": t_end})).run(
+        progress=False)
+    assert res["status"] == "incomplete" and res["contact"]
+    assert res["e"] is None and res["e_reason"] == reason
+    assert res.get("minus_Vr_over_Vc") is None
+    # measured at the onset: V_t (peak speed before it) and V_c / V_t stay numbers
+    assert res["V_t"] < 0 and res["Vc_over_Vt"] == res["V_c"] / res["V_t"]
+
+
+@pytest.mark.parametrize("over, message", [({"run.max_steps": 10}, "max_steps"),
+                                           ({"run.wall_time_limit": 1e-9}, "wall_time_limit"),
+                                           ({"run.stop": "t_end", "run.max_steps": 10},
+                                            "max_steps")])
+def test_limits_before_the_stop_condition_are_incomplete(over, message):
+    res = Simulation.from_scene(SMALL.with_overrides(**over)).run(progress=False)
+    assert res["status"] == "incomplete" and res["message"] == message
+    assert res["e"] is None and f"(incomplete: {message} at t = " in res["e_reason"]
+
+
+def test_a_rebound_and_a_settling_keep_their_numbers():
+    """The vocabulary changes no number of a good run: e = -V_r/V_t and V_c/V_t from the
+    events, bitwise, and e = 0 for a settling (the seed's "no rebound")."""
+    sim = Simulation.from_scene(REBOUND)
+    res = sim.run(progress=False)
+    onset, end = sim.body.events[0], sim.body.events[1]
+    ser = sim.series_arrays()
+    vt = float(np.min(ser["v"][ser["t"] < onset.t]))
+    assert (res["status"], res["message"], res["steps"]) == ("finished", "rebound", 323)
+    assert res["V_t"] == vt and res["e"] == -end.v / vt and res["Vc_over_Vt"] == onset.v / vt
+    assert res["e_reason"] == "measured: e = -V_r/V_t"
+    settled = Simulation.from_scene(REBOUND.with_overrides(**{"fluid.target_stokes": 5.0}))
+    res = settled.run(progress=False)
+    assert (res["status"], res["message"]) == ("finished", "settled") and not res["contact"]
+    assert res["e"] == 0.0 and res["Vc_over_Vt"] == 0.0
+    assert res["e_reason"] == "settled without contact: no rebound (e = 0)"
+    assert res["V_t"] == float(np.min(settled.series_arrays()["v"])) < 0
+
+
+def test_a_limit_at_the_step_of_the_rebound_counts_as_the_rebound():
+    """The stop condition is checked before the limits: a run whose rebound stop falls on
+    its max_steps is finished (it was "t_end"/"max_steps" before, now also incomplete)."""
+    res = Simulation.from_scene(REBOUND.with_overrides(**{"run.max_steps": 323})).run(
+        progress=False)
+    assert (res["status"], res["message"], res["steps"]) == ("finished", "rebound", 323)
+    assert res["e"] is not None

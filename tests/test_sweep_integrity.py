@@ -256,7 +256,7 @@ def test_sweep_outputs_and_summary_name_what_is_no_result(tmp_path, capsys, monk
     out = tmp_path / "o"
     args = ["sweep", str(spec), "--cache-dir", str(tmp_path / "c"), "--out", str(out),
             "--no-progress"]
-    assert cli(args) == 0
+    assert cli(args) == 4  # some points are no physical result: not a clean sweep
     text = capsys.readouterr().out
     assert "4 points (4 ran, 0 cached, 0 failed; 1 incomplete, 1 interrupted: not " \
            "physical results)" in text
@@ -280,7 +280,7 @@ def test_sweep_outputs_and_summary_name_what_is_no_result(tmp_path, capsys, monk
     assert rows[2]["e_reason"] == VOCAB["incomplete"]["e_reason"]
     assert rows[2]["St"] == "" and rows[2]["status"] == "incomplete"
 
-    assert cli(args) == 0  # again: incomplete is cached, interrupted is rerun
+    assert cli(args) == 4  # again: incomplete is cached, interrupted is rerun
     assert "4 points (1 ran, 3 cached, 0 failed; 1 incomplete, 1 interrupted" in \
         capsys.readouterr().out
 

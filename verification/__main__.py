@@ -11,9 +11,10 @@
 ``run`` writes results.json only. ``report`` builds the versioned report (see
 verification/REPORT.md). Both exit non-zero if a case they ran failed; the report is
 written anyway. ``sweep`` runs a user-defined sweep (verification/SWEEPS.md) and writes
-DIR/sweep.json and DIR/sweep.csv; it exits 0 when every point has a record (its summary
-names the points that are no physical result: incomplete, interrupted), 1 if a run raised,
-2 for an invalid spec, scheduler address or output/cache folder (before any run), 3 when
+DIR/sweep.json and DIR/sweep.csv; it exits 0 when every point has a physical result or a
+stated failure, 4 when some point is no physical result (incomplete, interrupted: the
+summary names them; as ``python -m core run`` exits 4 for an incomplete run), 1 if a run
+raised (before 4), 2 for an invalid spec, scheduler address or output/cache folder (before any run), 3 when
 a dask cluster had no worker for --no-workers-timeout seconds, 130 when interrupted.
 """
 
@@ -180,7 +181,9 @@ def _sweep(args: argparse.Namespace) -> int:
     for j, (r, inf) in enumerate(zip(res, res.info, strict=True)):
         if inf["origin"] == "failed":
             print(f"  point #{j + 1} failed: {r.get('error')}", file=sys.stderr)
-    return 1 if res.n_failed else 0
+    if res.n_failed:
+        return 1
+    return 4 if any(r.get("status") in sweep.NOT_RESULTS for r in res) else 0
 
 
 def _not_results_count(res) -> str:

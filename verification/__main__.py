@@ -14,8 +14,9 @@ written anyway. ``sweep`` runs a user-defined sweep (verification/SWEEPS.md) and
 DIR/sweep.json and DIR/sweep.csv; it exits 0 when every point has a physical result or a
 stated failure, 4 when some point is no physical result (incomplete, interrupted: the
 summary names them; as ``python -m core run`` exits 4 for an incomplete run), 1 if a run
-raised (before 4), 2 for an invalid spec, scheduler address or output/cache folder (before any run), 3 when
-a dask cluster had no worker for --no-workers-timeout seconds, 130 when interrupted.
+raised (before 4), 2 for an invalid spec, scheduler address or output/cache folder
+(before any run), 3 when a dask cluster had no worker for --no-workers-timeout seconds,
+130 when interrupted.
 """
 
 from __future__ import annotations

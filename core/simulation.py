@@ -38,6 +38,7 @@ import zipfile
 import zlib
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -424,8 +425,12 @@ class Simulation:
         return None
 
     # --- running ---------------------------------------------------------------------------
-    def run(self, out_dir: str | Path | None = None, progress: bool = True) -> dict[str, Any]:
-        """Run to the stop condition; write ``results.json`` and ``series.csv`` if asked."""
+    def run(self, out_dir: str | Path | None = None, progress: bool = True,
+            on_step: Callable[[Simulation], None] | None = None) -> dict[str, Any]:
+        """Run to the stop condition; write ``results.json`` and ``series.csv`` if asked.
+
+        ``on_step(sim)`` is called after each step is recorded (pictures at chosen moments,
+        say); it must only read the simulation, so it cannot change the run."""
         from tqdm import tqdm
 
         from core.io import field_writer
@@ -445,7 +450,7 @@ class Simulation:
             fw.start(self)
         try:
             if not self._stopped_at_resume():
-                self._loop(out, fw, bar, t_start, progress)
+                self._loop(out, fw, bar, t_start, progress, on_step)
         except SimulationError as exc:
             self.status, self.message = exc.kind, str(exc)
             self.wall_time = time.perf_counter() - t_start  # a failed step took time too
@@ -472,7 +477,8 @@ class Simulation:
             self.status, self.message = self.stopped_as(reason), reason
         return reason is not None
 
-    def _loop(self, out: Path | None, fw, bar, t_start: float, progress: bool) -> None:
+    def _loop(self, out: Path | None, fw, bar, t_start: float, progress: bool,
+              on_step: Callable[[Simulation], None] | None) -> None:
         """Step until a stop reason; sets ``status`` and ``message``."""
         st = self.settings
         last_F = None
@@ -483,6 +489,8 @@ class Simulation:
             self.wall_time = time.perf_counter() - t_start
             if self.state.step % st.series_every == 0:
                 self.record(dt)
+            if on_step is not None:
+                on_step(self)
             bar.update(dt)
             if progress and self.state.step % 20 == 0 and self.body is not None:
                 bs = self.body_state

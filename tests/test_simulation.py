@@ -384,3 +384,16 @@ def test_a_limit_at_the_step_of_the_rebound_counts_as_the_rebound():
         progress=False)
     assert (res["status"], res["message"], res["steps"]) == ("finished", "rebound", 323)
     assert res["e"] is not None
+
+
+def test_on_step_sees_every_step_and_changes_nothing():
+    """``run(on_step=...)`` is called once per step, after the step is recorded, and a run
+    with it is bit for bit the run without it (the seed-rebound case takes its pictures so)."""
+    scene = SMALL.with_overrides(**{"run.max_steps": 25})
+    plain = Simulation.from_scene(scene)
+    plain.run(progress=False)
+    seen = []
+    watched = Simulation.from_scene(scene)
+    watched.run(progress=False, on_step=lambda s: seen.append((s.state.step, len(s.series["t"]))))
+    assert seen == [(k, k) for k in range(1, 26)]
+    assert _series_diff(plain.series_arrays(), watched.series_arrays()) == {}

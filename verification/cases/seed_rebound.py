@@ -67,23 +67,23 @@ def run(ctx):
         except Exception as exc:  # noqa: BLE001 - a missing picture must not hide numbers
             ctx.note(f"snapshot {name} could not be rendered: {type(exc).__name__}: {exc}")
 
-    t0 = time.perf_counter()
-    cpu0 = time.process_time()
-    while True:
-        dt = sim.step()
-        sim.record(dt)
+    def pictures(sim) -> None:  # after each step: the settling and the contact, once each
         bs = sim.body_state
         if "settling" not in shots and bs.y <= 0.5 * (y0 + R):
             snap("settling", f"settling, y = {bs.y / R:.1f} R, V = {bs.v:.3g} m/s")
         if "contact" not in shots and bs.in_contact:
             snap("contact", f"in contact, gap = {(bs.y - R) / R:.4f} R")
-        if sim._finished(None) is not None:
-            break
+
+    t0 = time.perf_counter()
+    cpu0 = time.process_time()
+    res = sim.run(progress=False, on_step=pictures)
     wall = time.perf_counter() - t0
     cpu = time.process_time() - cpu0
     if b.events and "after" not in shots:
         snap("after", f"after the rebound, V = {sim.body_state.v:.3g} m/s")
-    res = sim.results()
+    ctx.check_true("finished", res["status"] == "finished" and res["message"] == "rebound",
+                   f"the run stops at its own condition, the rebound (status "
+                   f"{res['status']}, {res['message']})")
 
     St, eta = res["St"], scene.contact.eta
     st_c = float(critical_stokes(eta))

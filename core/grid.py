@@ -24,6 +24,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 BC_KINDS = ("wall", "symmetry", "periodic")
+# beyond this many cells (bands' length over their spacing) along one axis no grid fits in
+# memory: banded_cell_count estimates instead of computing the widths
+EXACT_COUNT_LIMIT = 1e6
+
+
+class BandError(ValueError):
+    """Bands that :func:`banded_axis` refuses whatever the axis' end (a band with
+    ``end <= start`` or ``h <= 0``, a first band that does not start at the low end, a
+    ratio <= 1), as opposed to bands whose axis cannot be closed (a plain ValueError)."""
 
 
 @dataclass(frozen=True)
@@ -250,14 +259,14 @@ def band_widths(lo: float, bands: list[tuple[float, float, float]], ratio: float
                 ) -> tuple[list[float], float]:
     """Cell widths of the bands and their geometric transitions, and where they end."""
     if ratio <= 1.0:
-        raise ValueError(f"stretching ratio must be > 1 (got {ratio})")
+        raise BandError(f"stretching ratio must be > 1 (got {ratio})")
     widths: list[float] = []
     pos = lo
     for k, (start, end, h) in enumerate(bands):
         if h <= 0 or end <= start:
-            raise ValueError(f"band {k}: need end > start and h > 0 (got {start}, {end}, {h})")
+            raise BandError(f"band {k}: need end > start and h > 0 (got {start}, {end}, {h})")
         if k == 0 and not np.isclose(start, lo):
-            raise ValueError("the first band must start at the axis' low end")
+            raise BandError("the first band must start at the axis' low end")
         if widths:
             trans = _geometric_widths(widths[-1], h, ratio)
             widths.extend(trans)
@@ -266,6 +275,39 @@ def band_widths(lo: float, bands: list[tuple[float, float, float]], ratio: float
         widths.extend([h] * m)
         pos += m * h
     return widths, pos
+
+
+def banded_widths(lo: float, hi: float, bands: list[tuple[float, float, float]], ratio: float
+                  ) -> tuple[list[float], float]:
+    """The cell widths of ``banded_axis(lo, hi, bands, ratio)`` (the bands, their transitions
+    and the stretched tail that closes the axis at ``hi``), and where the bands end."""
+    widths, pos = band_widths(lo, bands, ratio)
+    if pos < hi:
+        widths = _close_axis(widths, hi - pos, ratio)
+    return widths, pos
+
+
+def rough_cell_count(bands: list[tuple[float, float, float]]) -> float:
+    """The bands' lengths over their spacing: the cells of the bands without transitions."""
+    return sum((end - start) / h for start, end, h in bands)
+
+
+def banded_cell_count(lo: float, hi: float, bands: list[tuple[float, float, float]],
+                      ratio: float) -> tuple[int, float]:
+    """Cells of ``banded_axis(lo, hi, bands, ratio)`` and where its bands end, without
+    building the axis (its 1D widths, a few thousand numbers, are computed).
+
+    Exact, except beyond :data:`EXACT_COUNT_LIMIT` cells (:func:`rough_cell_count`), far
+    beyond any grid the solver can hold: then the rough count and the last band's end.
+    Raises :class:`BandError` for bands ``banded_axis`` refuses, ValueError when the axis
+    cannot be closed; bands that end beyond ``hi`` are counted (``banded_axis`` refuses
+    them when its second-to-last face is not below ``hi``).
+    """
+    rough = rough_cell_count(bands)
+    if rough > EXACT_COUNT_LIMIT:
+        return int(rough), bands[-1][1]
+    widths, pos = banded_widths(lo, hi, bands, ratio)
+    return len(widths), pos
 
 
 def banded_axis(
@@ -284,9 +326,7 @@ def banded_axis(
     geometrically up to ``hi``, with the growth factor adjusted (never above ``ratio``) so
     that the last face lands exactly on ``hi``.
     """
-    widths, pos = band_widths(lo, bands, ratio)
-    if pos < hi:
-        widths = _close_axis(widths, hi - pos, ratio)
+    widths, _ = banded_widths(lo, hi, bands, ratio)
     faces = lo + np.concatenate([[0.0], np.cumsum(widths)])
     faces[-1] = hi
     if faces[-2] >= hi:
@@ -295,6 +335,22 @@ def banded_axis(
 
 
 FILM_FACTOR = 3.0  # the uniform wall band covers the lubrication film up to 3 eta R
+
+
+def wall_band(radius: float, eta: float, gap_cells: int, h_body: float,
+              film_factor: float = FILM_FACTOR) -> tuple[float, float]:
+    """``(end, h)`` of the uniform band at the wall below a disc of radius ``radius`` at the
+    gap ``eta R``: ``gap_cells`` cells across the gap (never coarser than the body band's
+    ``h_body``), up to ``film_factor`` gaps from the wall so that it covers the lubrication
+    film (see :func:`rebound_bands`)."""
+    return film_factor * eta * radius, min(eta * radius / gap_cells, h_body)
+
+
+def neck_half_width(radius: float, eta: float) -> float:
+    """Half-width of the fine x band over the lubrication neck at the gap ``eta R``:
+    ``max(0.3 R, 2 sqrt(2 eta) R)``, out to where the local gap ``eta R + x^2/(2R)`` has
+    grown to 5 eta R."""
+    return max(0.3, 2.0 * np.sqrt(2.0 * eta)) * radius
 
 
 def rebound_bands(radius: float, eta: float, y_release: float,
@@ -313,11 +369,10 @@ def rebound_bands(radius: float, eta: float, y_release: float,
     """
     d = 2.0 * radius
     h_body = d / cells_per_diameter
-    h_wall = min(eta * radius / gap_cells, h_body)
-    film = FILM_FACTOR * eta * radius
+    film, h_wall = wall_band(radius, eta, gap_cells, h_body)
     ybands = [(0.0, film, h_wall), (film, y_release + 1.5 * radius, h_body)]
     h_neck = min(radius / x_gap_cells_per_radius, h_body)
-    neck = max(0.3, 2.0 * np.sqrt(2.0 * eta)) * radius
+    neck = neck_half_width(radius, eta)
     xbands = [(0.0, neck, h_neck), (neck, max(1.5 * radius, neck + h_body), h_body)]
     return xbands, ybands
 
@@ -345,6 +400,18 @@ def rebound_grid(
                                    x_gap_cells_per_radius)
     return Grid(banded_axis(0.0, x_extent, xbands, ratio, *bc_x),
                 banded_axis(0.0, y_extent, ybands, ratio, *bc_y))
+
+
+def rebound_cell_counts(radius: float, eta: float, x_extent: float, y_extent: float,
+                        y_release: float, cells_per_diameter: float = 30.0,
+                        gap_cells: int = 20, x_gap_cells_per_radius: float = 100.0,
+                        ratio: float = 1.1) -> tuple[tuple[int, float], tuple[int, float]]:
+    """``((nx, x_end), (ny, y_end))``: the cells of :func:`rebound_grid` (same arguments) and
+    where its bands end along x and y, without building it (:func:`banded_cell_count`)."""
+    xbands, ybands = rebound_bands(radius, eta, y_release, cells_per_diameter, gap_cells,
+                                   x_gap_cells_per_radius)
+    return (banded_cell_count(0.0, x_extent, xbands, ratio),
+            banded_cell_count(0.0, y_extent, ybands, ratio))
 
 
 def seed_grid(radius: float = 1.0, eta: float = 0.01, **kw) -> Grid:

@@ -7,12 +7,14 @@ dimensionless coefficient the references give. The free-body settling runs use S
 
 Grids (half domains, symmetry plane ``x = 0`` through the disc's centre):
 
-- wall problem (:func:`wall_grid`): a uniform band of ``gap_cells`` cells across the gap
-  ``h = d - R`` that extends over the lubrication film up to ``FILM_FACTOR h`` (the same
-  rule as ``core.grid.rebound_bands`` for the rebound grid, with ``eta R`` replaced by the
-  gap), a fine x band over the lubrication neck ``|x| < max(0.3 R, 2 sqrt(2 R h))`` with
-  ``gap_cells`` cells across it, and ``cells_per_diameter`` cells per diameter around the
-  disc; stretching at ``ratio`` to the box ``[0, L/2] x [0, L]``.
+- wall problem (:func:`wall_grid`): a uniform band of ``film_cells`` cells across the
+  frozen gap ``h = d - R`` that extends over the lubrication film up to ``FILM_FACTOR h``
+  and a fine x band over the lubrication neck ``|x| < max(0.3 R, 2 sqrt(2 R h))``: the
+  rebound grid's rule (``core.grid.wall_band``, ``core.grid.neck_half_width``) with its
+  contact cut-off ``eta R`` replaced by the gap ``h``; ``film_cells`` cells across the neck
+  too, and ``cells_per_diameter`` cells per diameter around the disc; stretching at
+  ``ratio`` to the box ``[0, L/2] x [0, L]``. (``film_cells`` is not the scene's
+  ``[grid] gap_cells``, which counts the cells across the cut-off ``eta R`` of a DNS.)
 - channel problem (:func:`channel_bands`): uniform ``cells_per_diameter`` across the whole
   half channel ``[0, l]`` and over ``1.5 l`` above and below the body, stretched to the
   closed ends.
@@ -35,7 +37,7 @@ import numpy as np
 from core.boundaries import Boundaries
 from core.drag import faxen_lambda
 from core.fluid import FluidSolver
-from core.grid import FILM_FACTOR, Grid, banded_axis
+from core.grid import FILM_FACTOR, Grid, banded_axis, neck_half_width, wall_band
 from core.ibm import DiscIBM
 from core.steady import steady_stokes
 
@@ -83,30 +85,42 @@ def faxen_terminal_velocity(radius: float, rho_p: float, rho_f: float, mu: float
 
 # --------------------------------------------------------------------------- wall problem
 
-def wall_bands(d_over_a: float, cells_per_diameter: float, gap_cells: int,
+def wall_bands(d_over_a: float, cells_per_diameter: float, film_cells: int,
                film: bool = True, radius: float = 1.0, neck_cells: int | None = None,
                film_factor: float = FILM_FACTOR):
     """x and y bands ``(start, end, h)`` of the wall problem (module docstring).
 
-    ``neck_cells`` (default ``gap_cells``) sets the x cells across the neck alone, and
+    ``neck_cells`` (default ``film_cells``) sets the x cells across the neck alone, and
     ``film_factor`` how far (in gaps) the uniform wall band extends: both only to measure
     their effect. ``film=False`` stops the uniform wall band at the gap ``h`` itself (the seed's
     "20 cells in y < eta R"), beyond which cells stretch at the ratio: kept to document
     that the lubrication film at ``x ~ sqrt(2 R h)`` then sits in stretched cells.
+
+    The wall band and the neck are ``core.grid``'s rule for the rebound grid, at
+    ``eta = h/R`` (for ``radius = 1``, the cases' unit, the very numbers of the formulas in
+    terms of ``h``). It differs on purpose from ``core.grid.rebound_bands`` in three ways:
+    the wall band stops two body cells below the body band's top and becomes the body band
+    when it would be no finer or empty (the wall problem spans gaps up to 4 R, d/a = 5,
+    where ``3 h`` reaches beyond the body, while ``eta <= 0.5`` keeps the rebound grid's
+    film band below 1.5 R); the neck has ``neck_cells`` cells across its width, which
+    follows the gap, where the rebound grid has a fixed ``x_gap_cells_per_radius`` (one
+    grid serves every gap the falling body passes through); and the body band ends at
+    1.5 R (one band when the neck reaches it) rather than at ``max(1.5 R, neck + h_body)``.
     """
     R = radius
     d = d_over_a * R
     gap = d - R
+    eta = gap / R  # the frozen gap plays the part of the contact cut-off eta R
     h_body = 2.0 * R / cells_per_diameter
-    h_wall = min(gap / gap_cells, h_body)
+    film_end, h_wall = wall_band(R, eta, film_cells, h_body, film_factor if film else 1.0)
     top = d + 1.5 * R
-    wall_end = min((film_factor if film else 1.0) * gap, top - 2.0 * h_body)
+    wall_end = min(film_end, top - 2.0 * h_body)
     if h_wall < h_body and wall_end > h_wall:
         ybands = [(0.0, wall_end, h_wall), (wall_end, top, h_body)]
     else:
         ybands = [(0.0, top, h_body)]
-    neck = max(0.3 * R, 2.0 * math.sqrt(2.0 * R * gap))
-    h_neck = min(h_body, neck / (neck_cells or gap_cells))
+    neck = neck_half_width(R, eta)
+    h_neck = min(h_body, neck / (neck_cells or film_cells))
     x_end = 1.5 * R
     if neck < x_end - 2.0 * h_body and h_neck < h_body:
         xbands = [(0.0, neck, h_neck), (neck, x_end, h_body)]
@@ -115,11 +129,11 @@ def wall_bands(d_over_a: float, cells_per_diameter: float, gap_cells: int,
     return xbands, ybands
 
 
-def wall_grid(d_over_a: float, cells_per_diameter: float, gap_cells: int, box: float,
+def wall_grid(d_over_a: float, cells_per_diameter: float, film_cells: int, box: float,
               film: bool = True, ratio: float = 1.1, radius: float = 1.0, **band_kw) -> Grid:
     """Half domain ``[0, box/2] x [0, box]`` (in units of ``radius``): symmetry at x = 0,
     no-slip walls elsewhere, the disc's centre at ``(0, d)``."""
-    xb, yb = wall_bands(d_over_a, cells_per_diameter, gap_cells, film, radius, **band_kw)
+    xb, yb = wall_bands(d_over_a, cells_per_diameter, film_cells, film, radius, **band_kw)
     return Grid(banded_axis(0.0, 0.5 * box * radius, xb, ratio, "symmetry", "wall"),
                 banded_axis(0.0, box * radius, yb, ratio, "wall", "wall"))
 
@@ -160,13 +174,13 @@ def steady_force(grid: Grid, xc: float, yc: float, V: float, radius: float = 1.0
     return box["F"], info, wall, state
 
 
-def steady_wall_force(d_over_a: float, cells_per_diameter: float, gap_cells: int,
+def steady_wall_force(d_over_a: float, cells_per_diameter: float, film_cells: int,
                       box: float, film: bool = True, ratio: float = 1.1, dt: float = 1.0,
                       rtol: float = 1e-9, maxiter: int = 20_000, restart: int = 500,
                       **band_kw) -> WallResult:
     """Jeffrey-Onishi problem: the disc at ``d = d_over_a R`` moves toward the wall at
     ``V = -1`` (R = mu = rho = 1); ``coefficient = F/(mu |V|)``."""
-    g = wall_grid(d_over_a, cells_per_diameter, gap_cells, box, film, ratio, **band_kw)
+    g = wall_grid(d_over_a, cells_per_diameter, film_cells, box, film, ratio, **band_kw)
     F, info, wall, _ = steady_force(g, 0.0, d_over_a, -1.0, dt=dt, rtol=rtol,
                                     maxiter=maxiter, restart=restart)
     return WallResult(F, g, info["iterations"], info["gmres_info"],
@@ -187,6 +201,9 @@ def channel_bands(k: float, cells_per_diameter: float, radius: float = 1.0,
     ends; the bottom stretching is written as a single coarse first band ``(0, H0, H0)``
     from which ``banded_axis`` shrinks geometrically to the uniform band.
     Returns ``(x_bands, y_bands, height, y0)``.
+
+    Not ``core.grid``'s wall rule: the body stays mid-channel, far from every wall, so no
+    band resolves a gap or a lubrication film; the walls are resolved by the uniform x band.
     """
     R = radius
     l = R / k

@@ -102,7 +102,7 @@ from verification.work_precision import (
 
 QUICK_LADDER = [(10.0, 5, 25.0), (14.0, 7, 35.0), (20.0, 10, 50.0), (28.0, 14, 70.0)]
 FULL_LADDER = [(10.0, 7, 35.0), (15.0, 10, 50.0), (21.0, 14, 70.0), (30.0, 20, 100.0)]
-JO_LADDER = [(10, 5), (14, 7), (20, 10), (28, 14), (40, 20)]
+JO_LADDER = [(10, 5), (14, 7), (20, 10), (28, 14), (40, 20)]  # (cells/D, film cells)
 
 PARAMS = {
     "quick": {
@@ -285,14 +285,14 @@ def _jo_study(ctx, p):
 
     box = p["box"]
     ladder = [tuple(x) for x in p["ladder"]]
-    c0, g0 = ladder[0]
-    steady_wall_force(p["gaps"][0], c0, g0, box)  # warm-up: numba kernels of the IBM
+    c0, f0 = ladder[0]
+    steady_wall_force(p["gaps"][0], c0, f0, box)  # warm-up: numba kernels of the IBM
     rows, curves, data = [], [], {}
     for d in p["gaps"]:
         ref = jeffrey_onishi(d)
         cost, cpu, err = [], [], []
-        for cpd, gap in ladder:
-            t = time_call(lambda d=d, c=cpd, g=gap: steady_wall_force(d, c, g, box),
+        for cpd, film_cells in ladder:
+            t = time_call(lambda d=d, c=cpd, f=film_cells: steady_wall_force(d, c, f, box),
                           repeat=p["repeat"], budget_s=p["budget_s"])
             r = t.result
             rel = (r.coefficient - ref) / ref
@@ -300,8 +300,8 @@ def _jo_study(ctx, p):
             cpu.append(t.cpu_median_s)
             err.append(abs(rel))
             nx, ny = r.grid.shape
-            rows.append([_label_gap(d), cpd, gap, f"{nx} x {ny}", r.coefficient, ref, rel,
-                         t.median_s, t.cpu_median_s, t.repeats, r.iterations,
+            rows.append([_label_gap(d), cpd, film_cells, f"{nx} x {ny}", r.coefficient, ref,
+                         rel, t.median_s, t.cpu_median_s, t.repeats, r.iterations,
                          "ok" if r.gmres_info == 0 else f"gmres info {r.gmres_info}"])
         data[d] = (cost, cpu, err)
         curves.append(Curve(_label_gap(d), cost, err,

@@ -11,11 +11,11 @@ domain ``[0, L/2] x [0, L]`` has a symmetry plane at x = 0 and no-slip walls els
 ``F = -rho sum(f dV)`` (``DiscIBM.force``), reported as ``F/(mu V)``.
 
 Grid (``verification.ibm_setups.wall_bands``, one rule for every gap ``h = d - a``): a
-uniform wall band of ``gap_cells`` cells across the gap that covers the lubrication film
+uniform wall band of ``film_cells`` cells across the gap that covers the lubrication film
 up to 3h (``core.grid.FILM_FACTOR``, the rebound grid's rule with ``eta R -> h``), a fine x
-band over the lubrication neck ``x < max(0.3 a, 2 sqrt(2 a h))`` with ``gap_cells`` cells
+band over the lubrication neck ``x < max(0.3 a, 2 sqrt(2 a h))`` with ``film_cells`` cells
 across it, ``cells_per_diameter`` cells per diameter around the disc, geometric stretching
-at ``ratio`` to the box. Refinement doubles ``cells_per_diameter`` and ``gap_cells``
+at ``ratio`` to the box. Refinement doubles ``cells_per_diameter`` and ``film_cells``
 together and halves ``ratio - 1``, so that every cell halves, the stretched ones included
 (their width at a distance s from a band is about ``(ratio - 1) s``): with the ratio held
 at 1.1 the stretched cells beyond the film band do not refine, and the small-gap errors do
@@ -62,7 +62,7 @@ SMALL = (1.05, 1.02)
 PARAMS = {
     "quick": {
         "numba_threads": 1, "d_over_a": GAPS, "box": 160.0, "dt": 100.0,
-        # (cells per diameter, gap cells, stretching ratio), coarse to fine
+        # (cells per diameter, film cells across the gap, stretching ratio), coarse to fine
         "grids": [[10, 5, 1.4], [20, 10, 1.2], [40, 20, 1.1]],
         "box_check": {"d_over_a": [5.0, 2.0], "boxes": [40.0, 80.0, 160.0, 320.0],
                       "grid": 1, "metric_boxes": [160.0, 320.0], "metric_d": 5.0},
@@ -91,8 +91,9 @@ PARAMS = {
 
 
 def _solve(d, grid_spec, box, dt, film=True, **band_kw):
-    cpd, gc, ratio = grid_spec
-    r = steady_wall_force(d, cpd, int(gc), box, film=film, ratio=ratio, dt=dt, **band_kw)
+    cpd, film_cells, ratio = grid_spec
+    r = steady_wall_force(d, cpd, int(film_cells), box, film=film, ratio=ratio, dt=dt,
+                          **band_kw)
     if r.gmres_info != 0:
         raise RuntimeError(f"GMRES did not converge at d/a = {d}, grid {grid_spec} "
                            f"(info {r.gmres_info})")
@@ -138,11 +139,11 @@ def _run(ctx):
         h = [2.0 / grids[i][0] for i in range(len(e))]
         rates = [math.nan, *pairwise_orders(h, np.abs(e))]
         for i, r in enumerate(res[d]):
-            cpd, gc, ratio = grids[i]
+            cpd, film_cells, ratio = grids[i]
             rich = math.nan
             if i >= 1:  # Richardson with the formal order 1 on this and the coarser grid
                 rich = 2.0 * r.coefficient - res[d][i - 1].coefficient
-            rows.append([d, ref, i, cpd, gc, ratio, f"{r.grid.x.n}x{r.grid.y.n}",
+            rows.append([d, ref, i, cpd, film_cells, ratio, f"{r.grid.x.n}x{r.grid.y.n}",
                          r.coefficient, e[i], "-" if math.isnan(rates[i]) else
                          f"{rates[i]:.2f}", rich, rich / ref - 1.0 if i else math.nan,
                          r.iterations, round(r.wall_time, 2)])

@@ -32,7 +32,6 @@ documentation: ``verification/SWEEPS.md``.
 from __future__ import annotations
 
 import csv
-import difflib
 import hashlib
 import importlib
 import inspect
@@ -660,65 +659,48 @@ def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-def _scene_keys() -> list[str]:
-    from core.scene import TABLES, TOP_KEYS
-
-    return [k.name for k in TOP_KEYS] + [f"{t}.{k.name}" for t, tbl in TABLES.items()
-                                         for k in tbl.keys]
-
-
-def _unknown(where: str, word: str, allowed: Iterable[str], what: str = "key") -> str:
-    allowed = list(allowed)
-    m = difflib.get_close_matches(word, allowed, n=1, cutoff=0.6)
-    hint = f" (did you mean {m[0]!r}?)" if m else ""
-    listing = ", ".join(allowed) if len(allowed) <= 12 else "see scenes/README.md"
-    return f"{where}: unknown {what}{hint}; allowed: {listing}"
-
-
-def _show(v: Any) -> str:
-    text = json.dumps(v) if isinstance(v, str) else repr(v)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
 def _point_text(p: Mapping[str, Any]) -> str:
-    return ", ".join(f"{k} = {_show(v)}" for k, v in p.items()) or "(the base scene)"
+    from core.scene.schema import show_value
+
+    return ", ".join(f"{k} = {show_value(v)}" for k, v in p.items()) or "(the base scene)"
 
 
 def parse_spec(data: Mapping[str, Any], source: str | None = None,
                base_dir: Path | str | None = None) -> SweepSpec:
     """Validate a sweep spec mapping (as read from TOML); paths are relative to
     ``base_dir`` (default: the source's folder, else the working directory). Raises ONE
-    :class:`SweepSpecError` listing every problem, each naming its key."""
-    from core.scene import NAME_PATTERN, SceneError, load_scene
+    :class:`SweepSpecError` listing every problem, each naming its key (worded like the
+    scene's own messages, with ``core.scene.schema``'s helpers)."""
+    from core.scene import SceneError, load_scene
+    from core.scene.schema import describe_value, key_paths, name_error, show_value, unknown_key
 
     err: list[str] = []
     if base_dir is None:
         base_dir = Path(source).parent if source else Path.cwd()
     base_dir = Path(base_dir)
     if not isinstance(data, Mapping):
-        raise SweepSpecError([f"spec: expected a table, got {type(data).__name__}"], source)
+        raise SweepSpecError([f"spec: expected a table, got {describe_value(data)}"], source)
     unknown = [k for k in data if k not in SPEC_KEYS]
-    err.extend(_unknown(f"{k}", str(k), SPEC_KEYS) for k in unknown)
+    err.extend(unknown_key(f"{k}", str(k), SPEC_KEYS) for k in unknown)
 
     def string(name: str, default: str | None) -> str | None:
         v = data.get(name, default)
         if v is not None and not isinstance(v, str):
-            err.append(f"{name} = {_show(v)}: expected a string ({SPEC_KEYS[name]})")
+            err.append(f"{name} = {show_value(v)}: expected a string ({SPEC_KEYS[name]})")
             return None
         return v
 
     default_name = Path(source).stem if source else "sweep"
     name = string("name", default_name)
-    if name is not None and not NAME_PATTERN.match(name):
-        err.append(f"name = {_show(name)}: allowed: 1 to 100 letters, digits, '.', '_', '-' "
-                   "(not starting with '.', '_' or '-')")
+    if name is not None and name_error(name):
+        err.append(name_error(name))
     description = string("description", "") or ""
     runner = string("runner", "dns")
     if runner is not None:
         try:
             resolve_runner(runner)
         except ValueError as exc:
-            err.append(f"runner = {_show(runner)}: {exc}")
+            err.append(f"runner = {show_value(runner)}: {exc}")
     base_text = string("base", None)
     base_scene, base_path = None, None
     if "base" not in data:
@@ -728,18 +710,18 @@ def parse_spec(data: Mapping[str, Any], source: str | None = None,
         try:
             base_scene = load_scene(base_path)
         except SceneError as exc:
-            err.extend(f"base = {_show(base_text)}: {e}" for e in exc.errors)
+            err.extend(f"base = {show_value(base_text)}: {e}" for e in exc.errors)
 
-    allowed_keys = _scene_keys()
+    allowed_keys = key_paths()
 
     def overrides(where: str, table: Any) -> dict[str, Any] | None:
         if not isinstance(table, Mapping):
-            err.append(f"{where}: expected a table of dotted scene keys, got {_show(table)}")
+            err.append(f"{where}: expected a table of dotted scene keys, got {show_value(table)}")
             return None
         flat = _flatten(table)
         bad = [k for k in flat if k not in allowed_keys]
         for k in bad:
-            err.append(_unknown(f"{where} {k}", k, allowed_keys, "scene key"))
+            err.append(unknown_key(f"{where} {k}", k, allowed_keys, "scene key"))
         return None if bad else flat
 
     vary: dict[str, list[Any]] = {}
@@ -747,14 +729,14 @@ def parse_spec(data: Mapping[str, Any], source: str | None = None,
         flat = overrides("[vary]", data["vary"])
         for k, v in (flat or {}).items():
             if not isinstance(v, list) or not v:
-                err.append(f"[vary] {k} = {_show(v)}: expected a non-empty array of values")
+                err.append(f"[vary] {k} = {show_value(v)}: expected a non-empty array of values")
             else:
                 vary[k] = v
     points: list[dict[str, Any]] = []
     raw_points = data.get("points")
     if raw_points is not None:
         if not isinstance(raw_points, list) or not raw_points:
-            err.append(f"points = {_show(raw_points)}: expected [[points]] tables")
+            err.append(f"points = {show_value(raw_points)}: expected [[points]] tables")
         else:
             for j, p in enumerate(raw_points):
                 flat = overrides(f"[[points]] #{j + 1}", p)
@@ -773,22 +755,22 @@ def parse_spec(data: Mapping[str, Any], source: str | None = None,
     out_dir = Path("out") / "sweeps" / (name or default_name)
     columns = None
     if not isinstance(out, Mapping):
-        err.append(f"output = {_show(out)}: expected a table ({SPEC_KEYS['output']})")
+        err.append(f"output = {show_value(out)}: expected a table ({SPEC_KEYS['output']})")
         out = {}
     for k in out:
         if k not in OUTPUT_KEYS:
-            err.append(_unknown(f"[output] {k}", str(k), OUTPUT_KEYS))
+            err.append(unknown_key(f"[output] {k}", str(k), OUTPUT_KEYS))
     if "dir" in out:
         if isinstance(out["dir"], str) and out["dir"]:
             out_dir = Path(out["dir"])
         else:
-            err.append(f"[output] dir = {_show(out['dir'])}: expected a non-empty string")
+            err.append(f"[output] dir = {show_value(out['dir'])}: expected a non-empty string")
     if "columns" in out:
         cols = out["columns"]
         if isinstance(cols, list) and cols and all(isinstance(c, str) for c in cols):
             columns = tuple(cols)
         else:
-            err.append(f"[output] columns = {_show(cols)}: expected a non-empty array of "
+            err.append(f"[output] columns = {show_value(cols)}: expected a non-empty array of "
                        "strings")
 
     expanded = [{**p, **dict(zip(vary, combo, strict=True))}

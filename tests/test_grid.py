@@ -1,4 +1,5 @@
-"""MAC grid builders: the seed preset, the banded builder, the padded geometry, bad inputs."""
+"""MAC grid builders: the seed preset, the banded builder and its cell count without
+building, the padded geometry, bad inputs."""
 
 from __future__ import annotations
 
@@ -7,7 +8,23 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from core.grid import Axis, Grid, banded_axis, rebound_grid, seed_grid, uniform_axis, uniform_grid
+from core.grid import (
+    EXACT_COUNT_LIMIT,
+    Axis,
+    BandError,
+    Grid,
+    banded_axis,
+    banded_cell_count,
+    banded_widths,
+    neck_half_width,
+    rebound_bands,
+    rebound_cell_counts,
+    rebound_grid,
+    seed_grid,
+    uniform_axis,
+    uniform_grid,
+    wall_band,
+)
 
 TINY = 1e-9
 
@@ -117,6 +134,93 @@ def test_banded_short_tail_keeps_ratio_or_raises(hi, ratio):
     except ValueError:
         return
     assert ax.max_ratio <= ratio * (1 + TINY)
+
+
+# --- counting without building -----------------------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None)
+@given(band_specs(), st.floats(0.0, 1.0))
+def test_banded_cell_count_is_the_built_axis(spec, cut):
+    """The count the scene validation uses is the axis banded_axis builds, also where the
+    domain ends before the bands (``hi`` anywhere from the first band's end on)."""
+    bands, ratio, hi = spec
+    hi = bands[0][1] + cut * (hi - bands[0][1])
+    try:
+        ax = banded_axis(0.0, hi, bands, ratio)
+    except ValueError:
+        return  # bands beyond hi or an unclosable tail: the scene checks report those
+    n, end = banded_cell_count(0.0, hi, bands, ratio)
+    widths, end_w = banded_widths(0.0, hi, bands, ratio)
+    assert n == ax.n == len(widths) and end == end_w
+    np.testing.assert_array_equal(ax.faces[:-1], np.concatenate([[0.0], np.cumsum(widths)])[:-1])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.002, 0.5), st.floats(4.0, 40.0), st.integers(4, 40), st.floats(2.0, 200.0),
+       st.floats(1.02, 1.5), st.floats(1.0, 20.0))
+def test_rebound_cell_counts_are_the_built_grid(eta, cpd, gap_cells, xg, ratio, release):
+    release = max(release, 1.0 + 3.0 * eta)
+    args = (1e-3, eta, 0.02, 1e-3 * (release + 10.0), 1e-3 * release, cpd, gap_cells, xg,
+            ratio)
+    try:
+        g = rebound_grid(*args)
+    except ValueError:
+        return
+    (nx, _), (ny, _) = rebound_cell_counts(*args)
+    assert (nx, ny) == g.shape
+
+
+def test_refused_bands_raise_band_error_and_unclosable_tails_a_plain_value_error():
+    for bands, ratio in (([(0.0, 1.0, 0.1)], 1.0), ([(0.0, 0.0, 0.1)], 1.1),
+                         ([(0.5, 1.0, 0.1)], 1.1)):
+        with pytest.raises(BandError):
+            banded_cell_count(0.0, 10.0, bands, ratio)
+        with pytest.raises(BandError):
+            banded_axis(0.0, 10.0, bands, ratio)
+    with pytest.raises(ValueError, match="cannot close the axis") as info:
+        banded_cell_count(0.0, 0.51, [(0.0, 0.5, 0.5)], 1.01)
+    assert not isinstance(info.value, BandError)
+
+
+def test_absurd_bands_are_counted_roughly_without_building():
+    bands = [(0.0, 1.0, 1e-7)]  # 1e7 cells: far beyond EXACT_COUNT_LIMIT
+    assert 1.0 / 1e-7 > EXACT_COUNT_LIMIT
+    assert banded_cell_count(0.0, 2.0, bands, 1.1) == (int(1.0 / 1e-7), 1.0)
+
+
+def test_rebound_bands_are_the_wall_band_and_the_neck():
+    """The rule ibm_setups.wall_bands shares: gap_cells cells across eta R up to 3 eta R,
+    never coarser than the body cells; the neck out to max(0.3 R, 2 sqrt(2 eta) R)."""
+    xb, yb = rebound_bands(2.0, 0.02, 10.0, cells_per_diameter=30.0, gap_cells=20)
+    assert yb[0] == (0.0, *wall_band(2.0, 0.02, 20, 4.0 / 30.0)) == (0.0, 0.12, 0.002)
+    assert xb[0][1] == neck_half_width(2.0, 0.02) == 2.0 * 2.0 * np.sqrt(0.04)
+    assert neck_half_width(1.0, 1e-3) == 0.3
+    assert wall_band(1.0, 0.5, 2, 0.1, film_factor=1.0) == (0.5, 0.1)  # capped at h_body
+
+
+# recorded at commit 5df2d0c, before the wall band and the neck became core.grid.wall_band and
+# neck_half_width: the quick and the seed scenes (SI), and seed_grid (R = 1)
+RECORDED_REBOUND_BANDS = {
+    (0.001, 0.01, 0.03, 15.0, 10, 50.0): (
+        ((0.0, 0.0003, 2e-05), (0.0003, 0.0015, 0.00013333333333333334)),
+        ((0.0, 3e-05, 1.0000000000000002e-06), (3e-05, 0.0315, 0.00013333333333333334))),
+    (0.001, 0.01, 0.09, 30.0, 20, 100.0): (
+        ((0.0, 0.0003, 1e-05), (0.0003, 0.0015, 6.666666666666667e-05)),
+        ((0.0, 3e-05, 5.000000000000001e-07), (3e-05, 0.0915, 6.666666666666667e-05))),
+    (1.0, 0.01, 90.0, 30.0, 20, 100.0): (
+        ((0.0, 0.3, 0.01), (0.3, 1.5, 0.06666666666666667)),
+        ((0.0, 0.03, 0.0005), (0.03, 91.5, 0.06666666666666667))),
+}
+
+
+@pytest.mark.parametrize("args", sorted(RECORDED_REBOUND_BANDS))
+def test_rebound_bands_are_the_recorded_ones_bit_for_bit(args):
+    """The DNS grids must not move by an ulp: the bands (sums, products, quotients and
+    square roots, correctly rounded on every machine) are the recorded floats."""
+    xb, yb = rebound_bands(*args)
+    got = tuple(tuple(tuple(float(v) for v in b) for b in bb) for bb in (xb, yb))
+    assert got == RECORDED_REBOUND_BANDS[args]
 
 
 # --- padded geometry ---------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Scene format (core/scene.py) and the Stokes-number targeting (core/drag.py).
+"""Scene format (core/scene/) and the Stokes-number targeting (core/drag.py).
 
 Presets load and mean what they say; the canonical dict round-trips (dict and TOML) with the
 same hash; the hash follows values, not key order; bad scenes of every kind raise exactly one
@@ -12,6 +12,8 @@ from __future__ import annotations
 import copy
 import math
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -148,6 +150,30 @@ def test_readme_key_reference_is_generated_from_the_table():
     text = (SCENES / "README.md").read_text()
     start, end = text.index(README_BEGIN) + len(README_BEGIN), text.index(README_END)
     assert text[start:end].strip() == reference_markdown().strip()
+
+
+def test_python_m_core_scene_prints_the_reference_and_checks_files(tmp_path):
+    """``python -m core.scene --reference`` regenerates the README's key tables;
+    ``python -m core.scene FILE...`` reports each file (exit 1 if one is invalid)."""
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "core.scene", *args], cwd=ROOT,
+                              capture_output=True, text=True, timeout=120)
+
+    ref = run("--reference")
+    assert ref.returncode == 0 and ref.stdout == reference_markdown()
+    text = (SCENES / "README.md").read_text()
+    start, end = text.index(README_BEGIN) + len(README_BEGIN), text.index(README_END)
+    assert ref.stdout.strip() == text[start:end].strip()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(dump_toml({**BASES["free-box"], "grid": {"kind": "uniform", "nx": 1}}))
+    chk = run(str(SCENES / "seed-rebound-quick.toml"), str(bad))
+    assert chk.returncode == 1
+    assert "seed-rebound-quick.toml: ok, seed-rebound-quick, 63 x 328 cells" in chk.stdout
+    assert f"{bad}: [grid] nx = 1: out of range" in chk.stderr
+    assert f"{bad}: [grid] ny: required key missing" in chk.stderr
+    assert "Traceback" not in chk.stderr
+    usage = run()
+    assert usage.returncode == 2 and "usage: python -m core.scene" in usage.stderr
 
 
 # --- canonical form, round trips, hash --------------------------------------------------------
@@ -846,6 +872,41 @@ def test_closed_form_cell_count_equals_the_built_banded_grid(xb, yb, ratio):
     assert build_grid(s).shape == grid_shape(s)
 
 
+@st.composite
+def rebound_scenes(draw):
+    """Valid rebound scenes (the quick seed scene with every grid knob, the cut-off, the
+    release height, the domain's size and its origin drawn)."""
+    d = copy.deepcopy(BASES["seed-rebound-quick"])
+    R = d["body"]["radius"]
+    eta = draw(st.floats(0.002, 0.5))
+    x0, y0 = draw(st.floats(-0.05, 0.05)), draw(st.floats(-0.05, 0.05))
+    y = y0 + R * draw(st.floats(1.0 + eta + 1e-3, 40.0))
+    d["domain"].update(x_min=x0, x_max=x0 + R * draw(st.floats(1.6, 30.0)), y_min=y0,
+                       y_max=y + R * draw(st.floats(1.6, 40.0)))
+    d["body"].update(x=x0, y=y)
+    d["contact"]["eta"] = eta
+    d["fluid"] = {"density": 1000.0, "viscosity": 0.017}  # the St estimate needs room in x
+    d["grid"].update(cells_per_diameter=draw(st.floats(4.0, 60.0)),
+                     gap_cells=draw(st.integers(MIN_GAP_CELLS, 40)),
+                     x_gap_cells_per_radius=draw(st.floats(1.0, 300.0)),
+                     ratio=draw(st.floats(1.01, 1.5)), max_cells=10**8)
+    return d
+
+
+@settings(max_examples=80, deadline=None)
+@given(rebound_scenes())
+def test_closed_form_cell_count_equals_the_built_rebound_grid(d):
+    """grid_shape (core.grid.rebound_cell_counts, nothing built) is the shape build_grid
+    builds, for rebound grids anywhere in the domain."""
+    try:
+        s = parse_scene(d)
+    except SceneError as e:
+        ok = ("beyond", "at least 2 are needed", "cannot close")
+        assert all(any(w in ln for w in ok) for ln in e.errors), e.errors
+        return
+    assert build_grid(s).shape == grid_shape(s)
+
+
 def test_bands_that_overshoot_the_domain_are_refused():
     base = BASES["stokes-cylinder-wall"]
     ok = parse_scene(_set(base, ("grid", "y_bands"), [[0, 0.1, 0.00025], [0.15, 0.2, 0.001]]))
@@ -906,3 +967,47 @@ def test_a_forced_dt_implying_more_steps_than_max_steps_is_warned():
     stokes = _load("stokes-cylinder-wall")  # stop = "steady": t_end is not a stop
     assert not any(x.startswith("[run] dt") for x in stokes.with_overrides(
         **{"run.dt": stokes.run.t_end / 10, "run.max_steps": 2}).warnings)
+
+
+# --- message helpers shared with the sweep specs (core/scene/schema.py) ------------------------
+
+def test_key_paths_are_every_key_of_every_table_and_overrides_accept_them():
+    from core.scene.schema import TOP_KEYS, key_paths
+
+    paths = key_paths()
+    assert paths[:2] == [k.name for k in TOP_KEYS] == ["name", "description"]
+    assert set(paths[2:]) == {f"{t}.{k.name}" for t, tbl in TABLES.items() for k in tbl.keys}
+    assert len(paths) == len(set(paths))
+    s = _load("seed-rebound-quick")
+    assert s.with_overrides(**{"contact.alpha": 4.0}).contact.alpha == 4.0
+
+
+def test_unknown_key_lists_short_lists_and_points_to_the_reference_for_long_ones():
+    from core.scene.schema import MAX_LISTED, key_paths, unknown_key
+
+    short = [f"k{i}" for i in range(MAX_LISTED)]
+    assert unknown_key("[t] k1x", "k1x", short) == \
+        f"[t] k1x: unknown key (did you mean 'k1'?); allowed: {', '.join(short)}"
+    assert unknown_key("[vary] fluid.visc", "fluid.visc", key_paths(), "scene key") == \
+        ("[vary] fluid.visc: unknown scene key (did you mean 'fluid.viscosity'?); allowed: "
+         "see scenes/README.md")
+    assert unknown_key("x", "zzzz", ["a"]) == "x: unknown key; allowed: a"
+
+
+def test_the_sweep_spec_parser_words_its_messages_like_the_scene_parser():
+    """verification/sweep.py validates spec keys with core.scene.schema's helpers: the same
+    name rule and message, and the value described with its kind (formerly only the Python
+    type name: "got list")."""
+    from verification.sweep import SweepSpecError, parse_spec
+
+    bad_name = "-bad name"
+    scene = _raises({**BASES["free-box"], "name": bad_name})
+    with pytest.raises(SweepSpecError) as info:
+        parse_spec({"name": bad_name, "base": str(SCENES / "seed-rebound-quick.toml"),
+                    "vary": {"contact.alpha": [1]}})
+    assert [e for e in info.value.errors if e.startswith("name")] == scene.errors == \
+        ["name = \"-bad name\": allowed: 1 to 100 letters, digits, '.', '_', '-' (not "
+         "starting with '.', '_' or '-')"]
+    with pytest.raises(SweepSpecError) as info:
+        parse_spec([1, 2])
+    assert info.value.errors == ["spec: expected a table, got array [1, 2]"]

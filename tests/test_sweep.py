@@ -27,12 +27,12 @@ import pytest
 from core.scene import TABLES, SceneError, load_scene
 from verification import provenance, sweep
 from verification.__main__ import main as cli
+from verification.cache import sweep_cache_version
 from verification.sweep import (
     SerialExecutor,
     SweepSpecError,
     atomic_write_json,
     atomic_write_text,
-    cache_version,
     load_spec,
     ode_runner,
     parse_spec,
@@ -279,17 +279,20 @@ def test_cache_version_follows_core_sources_package_version_and_runner(tmp_path)
     root = tmp_path / "checkout"
     shutil.copytree(ROOT / "core", root / "core", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy(ROOT / "pyproject.toml", root / "pyproject.toml")
-    v0 = cache_version(square, root)
-    assert cache_version(square, root) == v0  # stable
-    assert cache_version(ode_runner, root) != v0 and cache_version(counting_runner, root) != v0
-    with open(root / "core" / "fluid.py", "a") as fh:
+    v0 = sweep_cache_version(square, root)
+    assert sweep_cache_version(square, root) == v0  # stable
+    assert sweep_cache_version(ode_runner, root) != v0 and \
+        sweep_cache_version(counting_runner, root) != v0
+    # core/scene.py: this module (square's) imports core.scene; a module it does not
+    # import (directly or through core.scene) is not part of its version
+    with open(root / "core" / "scene.py", "a") as fh:
         fh.write("\n# a comment is a new core version\n")
     provenance.clear_caches()
-    v1 = cache_version(square, root)
+    v1 = sweep_cache_version(square, root)
     text = (root / "pyproject.toml").read_text()
     (root / "pyproject.toml").write_text(text.replace('version = "', 'version = "9', 1))
     provenance.clear_caches()
-    v2 = cache_version(square, root)
+    v2 = sweep_cache_version(square, root)
     assert len({v0, v1, v2}) == 3
 
 
@@ -298,15 +301,16 @@ def test_new_core_version_recomputes_and_a_stale_worker_is_refused(tmp_path, poo
     tasks = [{"x": x} for x in range(3)]
     first = run_sweep(tasks, square, executor=SerialExecutor(), cache_dir=tmp_path,
                       progress=False)
-    real = provenance.core_version()
-    monkeypatch.setattr(sweep, "core_version",
-                        lambda root=ROOT: dict(real, sources_sha256="0" * 64))
+    real = sweep.runner_code
+    monkeypatch.setattr(sweep, "runner_code", lambda runner, root=ROOT: dict(
+        real(runner, root), code={**real(runner, root)["code"], "core/scene.py": "0" * 64}))
     newer = run_sweep(tasks, square, executor=SerialExecutor(), cache_dir=tmp_path,
                       progress=False)
     assert newer.version != first.version and newer.n_ran == 3
     # pool workers run the real core, the main process expects another: refused, not cached
     stale = run_sweep(tasks, square, executor=pool, cache_dir=tmp_path / "s", progress=False)
     assert stale.n_failed == 3 and "CoreVersionMismatch" in stale[0]["error"]
+    assert "differ: core/scene.py" in stale[0]["error"]
     assert not list((tmp_path / "s").glob("*/*.json"))
 
 

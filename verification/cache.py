@@ -1,14 +1,31 @@
-"""On-disk cache of case results, keyed by the case's inputs hash.
+"""The suite's two on-disk caches, one rule: an entry is used only when it is whole and is
+the one for its key; anything else (torn, damaged, foreign, from before a format) is a miss,
+and the run that misses it computes the result again and overwrites it. Every file is
+written through :mod:`core.atomic` (a reader sees the old file or the new one).
 
-``<cache_dir>/<hash>/`` holds ``record.json`` (the results.json record), ``meta.json``
-(case id, tier, when and at which commit it was computed, the inputs, and the sha256 of
-every stored file under ``files``) and the ``tables/`` and ``figures/`` the case wrote.
-The default ``.cache/verify/`` is ignored by git. Entries are written into a temporary
-sibling and renamed into place, so a killed run leaves either a whole entry or none.
+:class:`ResultCache`: the report's verification cases, keyed by the case's inputs hash
+(:func:`verification.provenance.inputs_hash`). ``<cache_dir>/<hash>/`` holds
+``record.json`` (the results.json record), ``meta.json`` (case id, tier, when and at which
+commit it was computed, the inputs, and the sha256 of every stored file under ``files``) and
+the ``tables/`` and ``figures/`` the case wrote. The default ``.cache/verify/`` is ignored
+by git. Entries are written into a temporary sibling and renamed into place, so a killed
+run leaves either a whole entry or none. An entry is only trusted when every file its record
+lists is there with the recorded hash: a truncated figure or an emptied table is damage,
+and damage is a miss (:meth:`ResultCache.lookup` says what is wrong, so the builder can say
+it too).
 
-An entry is only trusted when every file its record lists is there with the recorded
-hash: a truncated figure or an emptied table is damage, and damage is a miss
-(:meth:`ResultCache.lookup` says what is wrong, so the builder can say it too).
+:class:`SweepCache`: the sweeps' runs (:mod:`verification.sweep`), one JSON file per task,
+``<cache_dir>/<version>/<key>.json`` (default :data:`SWEEP_CACHE_ROOT`). ``key`` is the
+task's hash (:func:`verification.sweep.task_key`: ``Scene.hash()`` for scenes); ``version``
+(:func:`sweep_cache_version`) a hash of the code the runner runs: its name, the package
+version and the static import closure of its module
+(:func:`verification.provenance.code_inputs`: for the DNS, ``core.simulation`` and what it
+imports, so a reference formula the solver does not import never reruns a DNS). An entry
+is whole when it parses and names its own key and version.
+
+``core`` is imported only where a file is written: a spawned sweep worker imports this
+module (through :mod:`verification.sweep`) before it sets its thread limits, and importing
+``core`` loads numba and sets them.
 """
 
 from __future__ import annotations
@@ -17,11 +34,14 @@ import hashlib
 import json
 import os
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from core.atomic import write_bytes, write_json, write_text
+from verification.provenance import ROOT, code_inputs, package_version
+
+SWEEP_CACHE_ROOT = ROOT / ".cache" / "sweeps"
 
 
 @dataclass(frozen=True)
@@ -62,6 +82,8 @@ def _json_default(x: Any) -> Any:
     return x.tolist() if hasattr(x, "tolist") else repr(x)
 
 
+# --- the report's case results ---------------------------------------------------------------
+
 class ResultCache:
     def __init__(self, root: Path | str) -> None:
         self.root = Path(root)
@@ -97,6 +119,8 @@ class ResultCache:
             files_dir: Path) -> CacheEntry:
         """Store ``record`` with the files it lists (relative to ``files_dir``); ``meta``
         gains ``files``, the sha256 of each file stored."""
+        from core.atomic import write_bytes, write_json, write_text
+
         self.root.mkdir(parents=True, exist_ok=True)
         tmp = self.root / f".{key}.tmp-{os.getpid()}"
         if tmp.exists():
@@ -123,3 +147,80 @@ class ResultCache:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
         return CacheEntry(key, final, record, meta)
+
+
+# --- the sweeps' runs ------------------------------------------------------------------------
+
+def _canonical_json(obj: Any) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
+                      allow_nan=False)
+
+
+def _unwrapped(runner: Callable) -> Callable:
+    while hasattr(runner, "func") and hasattr(runner, "keywords"):  # functools.partial
+        runner = runner.func
+    return runner
+
+
+def runner_name(runner: Callable) -> str:
+    """``module:qualname`` of the runner (functools.partial: of its function, with args)."""
+    args = ""
+    while hasattr(runner, "func") and hasattr(runner, "keywords"):  # functools.partial
+        args += f"({runner.args!r}, {sorted(runner.keywords.items())!r})"
+        runner = runner.func
+    mod = getattr(runner, "__module__", None) or "?"
+    return f"{mod}:{getattr(runner, '__qualname__', repr(runner))}{args}"
+
+
+def runner_code(runner: Callable, root: Path = ROOT) -> dict[str, Any]:
+    """What a sweep's results depend on besides its tasks: the runner's name, the package
+    version and ``code``, the sha256 of every file of the static import closure of the
+    runner's module (:func:`verification.provenance.code_inputs`)."""
+    module = getattr(_unwrapped(runner), "__module__", None) or "?"
+    return {"runner": runner_name(runner), "version": package_version(root),
+            "code": code_inputs(module, root)}
+
+
+def code_version(ident: dict[str, Any]) -> str:
+    """20 hex digits of the sha256 of :func:`runner_code`'s record: the cache folder."""
+    return hashlib.sha256(_canonical_json(ident).encode()).hexdigest()[:20]
+
+
+def sweep_cache_version(runner: Callable, root: Path = ROOT) -> str:
+    """The sweep cache's folder for ``runner``: changes with the runner's name, the package
+    version and any file its module imports (directly or not), and with nothing else."""
+    return code_version(runner_code(runner, root))
+
+
+def changed_code(old: dict[str, str], new: dict[str, str]) -> list[str]:
+    """The files whose hash differs between two ``code`` records (edited, added, dropped)."""
+    return sorted(p for p in set(old) | set(new) if old.get(p) != new.get(p))
+
+
+class SweepCache:
+    """One JSON file per finished run: ``<root>/<version>/<key>.json`` holding ``key``,
+    ``version``, ``result`` and what the run was (runner, code, task, host, times)."""
+
+    def __init__(self, root: Path | str) -> None:
+        self.root = Path(root)
+
+    def path(self, version: str, key: str) -> Path:
+        return self.root / version / f"{key}.json"
+
+    def get(self, version: str, key: str) -> dict[str, Any] | None:
+        """The entry for (version, key) if it is whole and is that one; else None."""
+        try:
+            entry = json.loads(self.path(version, key).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+        ok = isinstance(entry, dict) and entry.get("key") == key and \
+            entry.get("version") == version and isinstance(entry.get("result"), dict)
+        return entry if ok else None
+
+    def put(self, version: str, key: str, entry: dict[str, Any]) -> Path:
+        """Store ``entry`` (it gains ``key`` and ``version``) atomically; a value that is
+        not JSON-able raises before anything is written."""
+        from core.atomic import write_json
+
+        return write_json(self.path(version, key), {**entry, "key": key, "version": version},
+                          indent=1)

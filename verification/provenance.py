@@ -15,16 +15,16 @@ covers everything that can change the case's numbers without a version bump:
 
 from __future__ import annotations
 
+import ast
 import datetime as _dt
 import hashlib
-import inspect
+import importlib.util
 import json
 import os
 import platform
 import subprocess
 import sys
 import tomllib
-from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -125,6 +125,10 @@ def cpu_info() -> dict[str, Any]:
     }
 
 
+def sha256_bytes(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
 def _hash_files(files: list[Path], base: Path) -> str:
     h = hashlib.sha256()
     for f in sorted(files):
@@ -135,7 +139,6 @@ def _hash_files(files: list[Path], base: Path) -> str:
     return h.hexdigest()
 
 
-@lru_cache(maxsize=8)
 def _sources_hash(root: Path, pattern: str, folder: str, exclude: frozenset[str]) -> str:
     base = root / folder
     files = [p for p in base.glob(pattern) if p.is_file() and p.name not in exclude
@@ -144,12 +147,15 @@ def _sources_hash(root: Path, pattern: str, folder: str, exclude: frozenset[str]
 
 
 def core_version(root: Path = ROOT) -> dict[str, str]:
-    """Package version plus a hash of all ``core/**/*.py`` sources."""
+    """Package version plus a hash of all ``core/**/*.py`` sources: what the report says
+    about the solver's checkout (no cache is keyed by it: see :func:`code_inputs`)."""
     return {"version": package_version(root),
             "sources_sha256": _sources_hash(root, "**/*.py", "core", frozenset())}
 
 
 def tools_hash(root: Path = ROOT) -> str:
+    """A hash of the verification helper modules (not the report machinery): what the
+    report says about the tools' checkout (no cache is keyed by it)."""
     return _sources_hash(root, "*.py", "verification", PRESENTATION_MODULES)
 
 
@@ -157,36 +163,160 @@ def scenes_hash(root: Path = ROOT) -> str:
     return _sources_hash(root, "**/*.toml", "scenes", frozenset())
 
 
-def clear_caches() -> None:
-    """Forget memoized source hashes (for a long-lived process whose sources change)."""
-    import linecache
+# --- the code a result depends on: the static import closure ---------------------------------
 
-    _sources_hash.cache_clear()
-    linecache.checkcache()
+def project_packages(root: Path = ROOT) -> tuple[str, ...]:
+    """Top-level packages of the project at ``root``: the folders with an ``__init__.py``
+    that ``[tool.setuptools] packages`` of pyproject.toml lists, and any other top-level
+    folder with an ``__init__.py`` (a package being added is code all the same)."""
+    listed: set[str] = set()
+    try:
+        with open(root / "pyproject.toml", "rb") as fh:
+            listed = {str(p).split(".")[0] for p in
+                      tomllib.load(fh).get("tool", {}).get("setuptools", {}).get("packages", [])}
+    except (OSError, tomllib.TOMLDecodeError, AttributeError):
+        pass
+    found = {p.name for p in root.iterdir() if (p / "__init__.py").is_file()} \
+        if root.is_dir() else set()
+    return tuple(sorted(n for n in listed | found if (root / n / "__init__.py").is_file()))
 
 
-def case_source(case: Any) -> str:
-    """Source text of the module that defines the case (its run function as a fallback)."""
-    mod = sys.modules.get(case.module)
-    for obj in (mod, case.run):
-        if obj is None:
-            continue
+def module_file(name: str, root: Path, packages: tuple[str, ...]) -> Path | None:
+    """The source of project module ``name`` under ``root`` (a package's ``__init__.py``),
+    None for a module of no project package (the standard library, numpy, ...)."""
+    parts = name.split(".")
+    if parts[0] not in packages or not all(p.isidentifier() for p in parts):
+        return None
+    path = root.joinpath(*parts)
+    if (path / "__init__.py").is_file():
+        return path / "__init__.py"
+    path = path.with_suffix(".py")
+    return path if path.is_file() else None
+
+
+def _parents(name: str) -> list[str]:
+    """``a.b.c`` -> ``a``, ``a.b``, ``a.b.c``: importing a module runs its packages too."""
+    parts = name.split(".")
+    return [".".join(parts[:i]) for i in range(1, len(parts) + 1)]
+
+
+# (module name, is a package, sha256 of its source) -> the names it imports; a source's
+# imports never change, so the memo never needs clearing to be right
+_IMPORTS_MEMO: dict[tuple[str, bool, str], tuple[str, ...]] = {}
+
+
+def imported_names(source: bytes, name: str, is_package: bool) -> tuple[str, ...]:
+    """Every module name that ``source`` (module ``name``) may import, anywhere in the file
+    (inside functions too: the code imports lazily): ``import a.b``, ``from a import b``
+    (``a`` and, in case ``b`` is a submodule, ``a.b``), relative imports resolved against
+    the module's package. A source that does not parse imports nothing we can see (its
+    own bytes still count)."""
+    memo_key = (name, is_package, sha256_bytes(source))
+    if memo_key in _IMPORTS_MEMO:
+        return _IMPORTS_MEMO[memo_key]
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError):
+        tree = ast.Module(body=[], type_ignores=[])
+    package = name if is_package else name.rpartition(".")[0]
+    out: list[str] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = _from_base(node, package)
+            if base:
+                out += [base, *(f"{base}.{a.name}" for a in node.names if a.name != "*")]
+    names = tuple(dict.fromkeys(out))
+    _IMPORTS_MEMO[memo_key] = names
+    return names
+
+
+def _from_base(node: ast.ImportFrom, package: str) -> str | None:
+    """The module a ``from ... import`` reads from (relative levels resolved), None for a
+    relative import that climbs above the top-level package (an ImportError at run time)."""
+    if not node.level:
+        return node.module
+    parts = package.split(".") if package else []
+    if node.level - 1 > len(parts) or (node.level - 1 == len(parts) and not node.module):
+        return None
+    kept = parts[:len(parts) - (node.level - 1)]
+    return ".".join([*kept, *([node.module] if node.module else [])])
+
+
+def _outside_file(name: str) -> Path | None:
+    """The source of a module outside the project (a test module defining fake cases or
+    runners): the loaded module's file, else where the import system would find it."""
+    mod = sys.modules.get(name)
+    path = getattr(mod, "__file__", None)
+    if path is None:
         try:
-            return inspect.getsource(obj)
-        except (OSError, TypeError):
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            spec = None
+        path = getattr(spec, "origin", None)
+    return Path(path) if path and str(path).endswith(".py") and Path(path).is_file() else None
+
+
+def outside_label(name: str) -> str:
+    """How :func:`code_inputs` names a module outside the project (no machine's path)."""
+    return f"<{name}>"
+
+
+def code_inputs(module: str, root: Path = ROOT) -> dict[str, str]:
+    """The code module ``module`` runs: the sha256 of each project file of its static import
+    closure (the module, its packages' ``__init__.py`` and every project module it imports,
+    directly or through others), keyed by the path relative to ``root``, sorted.
+
+    Project modules are those of :func:`project_packages`; the closure stops at any other
+    module (the standard library, numpy). A module outside the project (a test module that
+    registers a fake case) counts by its own source, under :func:`outside_label`, and its
+    project imports are followed as usual."""
+    packages = project_packages(root)
+    files: dict[str, str] = {}
+    seen: set[str] = set()
+    todo = [module] if module_file(module, root, packages) is None else _parents(module)
+    while todo:
+        name = todo.pop()
+        if name in seen:
             continue
-    return ""
+        seen.add(name)
+        path = module_file(name, root, packages)
+        label = None if path is None else path.relative_to(root).as_posix()
+        if path is None and name == module:
+            path, label = _outside_file(name), outside_label(name)
+        if path is None:
+            continue
+        source = path.read_bytes()
+        files[label] = sha256_bytes(source)
+        is_package = path.name == "__init__.py"
+        for imported in imported_names(source, name, is_package):
+            todo += [p for p in _parents(imported) if p not in seen]
+    return dict(sorted(files.items()))
+
+
+def code_hash(files: dict[str, str]) -> str:
+    """One sha256 over the ``{path: sha256}`` of :func:`code_inputs`, in path order."""
+    return sha256_bytes("".join(f"{p}\0{h}\0" for p, h in sorted(files.items())).encode())
+
+
+def clear_caches() -> None:
+    """Forget memoized parses (for a long-lived process that wants its memory back; the
+    hashes are recomputed from the files on every call, so they are never stale)."""
+    _IMPORTS_MEMO.clear()
 
 
 def case_inputs(case: Any, tier: str, root: Path = ROOT) -> dict[str, Any]:
-    """Everything the inputs hash covers, in a JSON-able form (hashes of sources)."""
+    """Everything the inputs hash covers, in a JSON-able form: the case id, tier and the
+    tier's params, the package version, ``code`` (:func:`code_inputs` of the case's module:
+    the case's own file, the verification, theory and core modules it imports) and the
+    scene files (cases read them by path, so all of ``scenes/``)."""
     return {
         "case_id": case.id,
         "tier": tier,
         "params": case.params_for(tier),
-        "case_source_sha256": hashlib.sha256(case_source(case).encode()).hexdigest(),
-        "core": core_version(root),
-        "tools_sha256": tools_hash(root),
+        "version": package_version(root),
+        "code": code_inputs(case.module, root),
         "scenes_sha256": scenes_hash(root),
     }
 

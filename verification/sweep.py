@@ -6,14 +6,16 @@ single-threaded worker per core; a ``dask.distributed.Client`` or its ``get_exec
 in-process :class:`SerialExecutor`) and returns the results in the order of the tasks. The
 results do not depend on where they ran: the solver is deterministic, each result is
 normalized through JSON (so a cached result and a fresh one are the same dict), and each
-worker reports the core version it ran so a cluster node with another checkout is caught.
+worker reports the code it ran (the runner's import closure) so a cluster node with another
+checkout is caught.
 
-Cache. ``<cache_dir>/<version>/<key>.json``: ``key`` is the task's hash (``Scene.hash()`` for
-scenes), ``version`` a hash of the core version (package version and ``core/`` sources,
-:func:`verification.provenance.core_version`) and of the runner (its name; and its module's
-source when it lives outside ``core/``). Each entry is written atomically by the main process
-as soon as its run finishes, so a sweep that is killed resumes where it stopped and nothing
-finished is lost. A run that raised is recorded with ``status = "exception"`` and its
+Cache. :class:`verification.cache.SweepCache`, ``<cache_dir>/<version>/<key>.json``: ``key``
+is the task's hash (:func:`task_key`: ``Scene.hash()`` for scenes), ``version`` a hash of the
+code the runner runs (:func:`verification.cache.sweep_cache_version`: its name, the package
+version and the files its module imports, directly or not: for the DNS, ``core/`` and what
+core imports). Each entry is written atomically by the main process as soon as its run
+finishes, so a sweep that is killed resumes where it stopped and nothing finished is lost.
+A run that raised is recorded with ``status = "exception"`` and its
 traceback, is not cached (a rerun retries it), and the sweep goes on. Records that are no
 physical result (:data:`NOT_RESULTS`: "incomplete", "interrupted", "running") keep their
 ``e = None`` and ``e_reason``; "incomplete" is cached (deterministic) unless a wall-time
@@ -35,7 +37,6 @@ import csv
 import difflib
 import hashlib
 import importlib
-import inspect
 import io
 import itertools
 import json
@@ -56,9 +57,15 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from verification.provenance import ROOT, core_version, now_iso
+from verification.cache import (
+    SWEEP_CACHE_ROOT,
+    SweepCache,
+    changed_code,
+    code_version,
+    runner_code,
+)
+from verification.provenance import core_version, now_iso
 
-CACHE_ROOT = ROOT / ".cache" / "sweeps"
 # keys of a run_scene record that measure the machine, not the physics
 TIMING_KEYS = frozenset({"wall_time_s", "timings"})
 RUNNERS = {"dns": "core.simulation:run_scene", "ode": "verification.sweep:ode_runner"}
@@ -92,43 +99,6 @@ def task_key(task: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def runner_name(runner: Callable) -> str:
-    """``module:qualname`` of the runner (functools.partial: of its function, with args)."""
-    args = ""
-    while hasattr(runner, "func") and hasattr(runner, "keywords"):  # functools.partial
-        args += f"({runner.args!r}, {sorted(runner.keywords.items())!r})"
-        runner = runner.func
-    mod = getattr(runner, "__module__", None) or "?"
-    return f"{mod}:{getattr(runner, '__qualname__', repr(runner))}{args}"
-
-
-def _runner_source_hash(runner: Callable) -> str | None:
-    """sha256 of the source of the runner's module; None for core runners (the core hash
-    already covers them) and for modules without source."""
-    while hasattr(runner, "func") and hasattr(runner, "keywords"):
-        runner = runner.func
-    mod = sys.modules.get(getattr(runner, "__module__", "") or "")
-    if mod is None or mod.__name__ == "core" or mod.__name__.startswith("core."):
-        return None
-    try:
-        return hashlib.sha256(inspect.getsource(mod).encode()).hexdigest()
-    except (OSError, TypeError):
-        return None
-
-
-def cache_version(runner: Callable, root: Path = ROOT) -> str:
-    """Folder name of the cache: 20 hex digits of a hash of the core version and the runner.
-    Changes with the package version, any ``core/**/*.py`` source, the runner's name and
-    (outside core) its module's source."""
-    ident = {"core": core_version(root), "runner": runner_name(runner),
-             "runner_source_sha256": _runner_source_hash(runner)}
-    return hashlib.sha256(_canonical_json(ident).encode()).hexdigest()[:20]
-
-
-def cache_path(cache_dir: Path | str, version: str, key: str) -> Path:
-    return Path(cache_dir) / version / f"{key}.json"
-
-
 # --- atomic files ----------------------------------------------------------------------------
 
 def atomic_write_text(path: Path | str, text: str) -> Path:
@@ -156,17 +126,6 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"{type(obj).__name__} is not JSON serializable")
 
 
-def read_cached(path: Path, key: str, version: str) -> dict[str, Any] | None:
-    """The cached entry at ``path`` if it is whole and is the one for (key, version)."""
-    try:
-        entry = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    ok = isinstance(entry, dict) and entry.get("key") == key and \
-        entry.get("version") == version and isinstance(entry.get("result"), dict)
-    return entry if ok else None
-
-
 # --- executing -------------------------------------------------------------------------------
 
 def _execute(runner: Callable, task: Any) -> dict[str, Any]:
@@ -176,7 +135,7 @@ def _execute(runner: Callable, task: Any) -> dict[str, Any]:
     out: dict[str, Any] = {"host": socket.gethostname(), "pid": os.getpid()}
     _limit_threads()
     try:
-        out["core"] = core_version()
+        out["code"] = runner_code(runner)["code"]
         result = runner(task)
         # the form a cache entry reads back as (sorted keys, lists): fresh == cached
         out["result"] = json.loads(json.dumps(result, sort_keys=True, default=_json_default))
@@ -383,7 +342,7 @@ def _failure(error: str, tb: str, **info: Any) -> dict[str, Any]:
 
 
 def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor: Any = None,
-              workers: int | None = None, cache_dir: Path | str | None = CACHE_ROOT,
+              workers: int | None = None, cache_dir: Path | str | None = SWEEP_CACHE_ROOT,
               fresh: bool = False, progress: bool = True, key: Callable[[Any], str] = task_key,
               cacheable: Callable[[Mapping[str, Any]], bool] = default_cacheable,
               desc: str = "sweep",
@@ -412,8 +371,9 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
     t_start = time.perf_counter()
     tasks = list(tasks)
     runner = runner if runner is not None else _default_runner()
-    version = cache_version(runner)
-    expected_core = core_version()
+    ident = runner_code(runner)
+    version = code_version(ident)
+    store = None if cache_dir is None else SweepCache(cache_dir)
     keys = [key(t) for t in tasks]
     n = len(tasks)
     results: list[dict[str, Any] | None] = [None] * n
@@ -425,9 +385,7 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
         if k in first:
             continue
         first[k] = i
-        entry = None
-        if cache_dir is not None and not fresh:
-            entry = read_cached(cache_path(cache_dir, version, k), k, version)
+        entry = None if store is None or fresh else store.get(version, k)
         if entry is None:
             todo.append(i)
         else:
@@ -455,8 +413,8 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
         nonlocal n_failed, left
         i = futures[fut]
         left -= 1
-        results[i], info[i] = _collect(fut, keys[i], version, expected_core, runner, tasks[i],
-                                       cache_dir, cacheable)
+        results[i], info[i] = _collect(fut, keys[i], version, ident, tasks[i], store,
+                                       cacheable)
         n_failed += mult[keys[i]] if info[i]["origin"] == "failed" else 0
         bar.update(mult[keys[i]])
         bar.set_postfix(cached=n_cached, failed=n_failed)
@@ -499,8 +457,8 @@ def run_sweep(tasks: Iterable[Any], runner: Callable | None = None, *, executor:
     return out
 
 
-def _collect(fut: Any, key: str, version: str, expected_core: dict, runner: Callable,
-             task: Any, cache_dir: Path | str | None,
+def _collect(fut: Any, key: str, version: str, ident: dict[str, Any], task: Any,
+             store: SweepCache | None,
              cacheable: Callable) -> tuple[dict[str, Any], dict[str, Any]]:
     """Result and info of one finished future; caches it when it is a good result."""
     try:
@@ -512,17 +470,17 @@ def _collect(fut: Any, key: str, version: str, expected_core: dict, runner: Call
     where = {k: rec.get(k) for k in ("host", "pid", "wall_time_s", "cpu_time_s")}
     if not rec["ok"]:
         return _failure(rec["error"], rec["traceback"], **where), {"origin": "failed", **where}
-    if rec["core"] != expected_core:
-        msg = (f"worker {rec['host']} (pid {rec['pid']}) runs core {rec['core']}, but this "
-               f"sweep is keyed by core {expected_core}: give every worker the same checkout")
+    if rec["code"] != ident["code"]:
+        differ = changed_code(rec["code"], ident["code"])
+        msg = (f"worker {rec['host']} (pid {rec['pid']}) runs other code than this sweep is "
+               f"keyed by (differ: {', '.join(differ[:5])}{', ...' if len(differ) > 5 else ''})"
+               ": give every worker the same checkout")
         return _failure("CoreVersionMismatch: " + msg, ""), {"origin": "failed", **where}
     result = rec["result"]
     computed = now_iso()
-    if cache_dir is not None and cacheable(result):
-        entry = {"key": key, "version": version, "runner": runner_name(runner),
-                 "core_version": expected_core, "computed": computed, **where,
-                 "task": _task_record(task), "result": result}
-        atomic_write_json(cache_path(cache_dir, version, key), entry)
+    if store is not None and cacheable(result):
+        store.put(version, key, {**ident, "computed": computed, **where,
+                                 "task": _task_record(task), "result": result})
     return result, {"origin": "ran", "computed": computed, **where}
 
 
@@ -858,7 +816,7 @@ def connect(scheduler: str, timeout: str = "30s") -> Any:
 
 def run_spec(spec: SweepSpec, *, scheduler: str | None = None, executor: Any = None,
              workers: int | None = None, out_dir: Path | str | None = None,
-             cache_dir: Path | str | None = CACHE_ROOT, fresh: bool = False,
+             cache_dir: Path | str | None = SWEEP_CACHE_ROOT, fresh: bool = False,
              progress: bool = True,
              no_workers_timeout: float | None = NO_WORKERS_TIMEOUT) -> tuple[SweepResult, Path]:
     """Run a spec (on a dask scheduler at ``scheduler``, on ``executor``, or on a local

@@ -25,6 +25,9 @@ from verification.case import register
 from verification.report import build_report, index_text, stale_report_problems
 
 ROOT = prov.ROOT
+# where the fake cases say they live: a module of the tiny project (``project``) that
+# imports its core, so that their inputs follow that core as a real case's follow the real one
+FAKE_HOME = "verification.cases.fake_home"
 
 
 # ---------------------------------------------------------------------------------------
@@ -42,20 +45,26 @@ def fakes():
     for cid in ("fake-a", "fake-b"):
         register(cid, title=cid, reference="none: a test double",
                  params={"quick": {"x": 0.1}, "full": {"x": 0.2}})(fake_small)
-    yield {k: case_mod._REGISTRY[k] for k in ("fake-a", "fake-b")}
+    yield {k: dataclasses.replace(case_mod._REGISTRY[k], module=FAKE_HOME)
+           for k in ("fake-a", "fake-b")}
     case_mod._REGISTRY.clear()
     case_mod._REGISTRY.update(saved)
 
 
 @pytest.fixture
 def project(tmp_path):
-    """A tiny project root (pyproject, core/, scenes/) and where its reports go."""
+    """A tiny project root (pyproject, core/, the fake cases' module, scenes/) and where its
+    reports go."""
     root = tmp_path / "project"
     (root / "core").mkdir(parents=True)
-    (root / "verification").mkdir()
+    (root / "verification" / "cases").mkdir(parents=True)
     (root / "scenes").mkdir()
     (root / "pyproject.toml").write_text('[project]\nname = "x"\nversion = "0.1.0"\n')
+    for package in ("core", "verification", "verification/cases"):
+        (root / package / "__init__.py").write_text("")
     (root / "core" / "solver.py").write_text("ANSWER = 42\n")
+    (root / "core" / "unused.py").write_text("NOBODY = 0\n")
+    (root / "verification" / "cases" / "fake_home.py").write_text("from core import solver\n")
     return root
 
 
@@ -83,18 +92,57 @@ def test_changed_params_name_the_case_hashes_component_and_fix(fakes, project):
 
 def test_changed_core_scenes_or_case_source_are_named(fakes, project):
     folder = publish(fakes, project)
+    (project / "core" / "unused.py").write_text("NOBODY = 1\n")  # imported by no case
+    assert stale_report_problems(folder, "quick", fakes, project) == []
     (project / "core" / "solver.py").write_text("ANSWER = 43\n")
     (project / "scenes" / "a.toml").write_text("[run]\n")
     problems = stale_report_problems(folder, "quick", fakes, project)
     assert [p.split("`")[1] for p in problems] == ["fake-a", "fake-b"]
-    assert all("(changed: core sources (core/**/*.py), scenes (scenes/**/*.toml))" in p
+    assert all("(changed: core/solver.py (edited), scenes (scenes/**/*.toml))" in p
                for p in problems)
+
+    folder = publish(fakes, project)  # current again
+    (project / "verification" / "cases" / "fake_home.py").write_text(
+        "from core import solver\nfrom verification.cases import helper\n")
+    (project / "verification" / "cases" / "helper.py").write_text("H = 1\n")
+    problems = stale_report_problems(folder, "quick", fakes, project)
+    assert all("(changed: verification/cases/fake_home.py (edited), "
+               "verification/cases/helper.py (now imported))" in p for p in problems)
 
     folder = publish(fakes, project)  # current again
     moved = dict(fakes, **{"fake-b": dataclasses.replace(fakes["fake-b"], module="json")})
     (problem,) = stale_report_problems(folder, "quick", moved, project)
     assert problem.startswith("reports/v0.1.0: case `fake-b` is stale")
-    assert "(changed: case source (its module in verification/cases/))" in problem
+    assert ("(changed: <json> (now imported), core/__init__.py (no longer imported), "
+            "core/solver.py (no longer imported), verification/__init__.py (no longer "
+            "imported), verification/cases/__init__.py (no longer imported), "
+            "verification/cases/fake_home.py (no longer imported), verification/cases/"
+            "helper.py (no longer imported), case module (where the case is registered))"
+            ) in problem
+
+
+def test_inputs_recorded_in_the_older_format_are_named_once(fakes, project):
+    import json
+
+    folder = publish(fakes, project)
+    prov_path = folder / "provenance.json"
+    record = json.loads(prov_path.read_text())
+    for case in record["cases"].values():  # what v0.3.0 recorded
+        inputs = case["inputs"]
+        inputs.pop("code"), inputs.pop("module"), inputs.pop("version")
+        inputs.update(case_source_sha256="0" * 64, tools_sha256="0" * 64,
+                      core={"version": "0.1.0", "sources_sha256": "0" * 64})
+        case["inputs_hash"] = "0" * 20
+    prov_path.write_text(json.dumps(record))
+    results = json.loads((folder / "results.json").read_text())
+    for case in results["cases"].values():
+        case["inputs_hash"] = "0" * 20
+    (folder / "results.json").write_text(json.dumps(results))
+    problems = stale_report_problems(folder, "quick", fakes, project)
+    assert len(problems) == 2 and all(
+        "(changed: inputs recorded in an older format (before the keys followed the imports: "
+        "case source, core sources, tools)); fix: nox -s verify -- --cases fake-" in p
+        for p in problems)
 
 
 def test_missing_and_unregistered_cases(fakes, project):

@@ -20,6 +20,9 @@ from verification.diff import diff_results
 from verification.report import build_report
 
 RUNS: Counter[str] = Counter()  # how many times each fake case body ran
+# where the fake cases say they live: a module of the tiny project (``dirs``) that imports
+# its core, so that their inputs follow that core as a real case's follow the real one
+FAKE_HOME = "verification.cases.fake_home"
 
 
 def fake_conv(ctx):
@@ -62,7 +65,8 @@ def fakes():
              headline="observed_order", tolerances={"noise": {"rel": 0.5}})(fake_conv)
     register("fake-threshold", title="Fake threshold", reference="none: a test double",
              params={"quick": {"x": 0.1}, "full": {"x": 0.1}})(fake_threshold)
-    cases = {k: case_mod._REGISTRY[k] for k in ("fake-conv", "fake-threshold")}
+    cases = {k: dataclasses.replace(case_mod._REGISTRY[k], module=FAKE_HOME)
+             for k in ("fake-conv", "fake-threshold")}
     yield cases
     case_mod._REGISTRY.clear()
     case_mod._REGISTRY.update(saved)
@@ -74,9 +78,12 @@ def dirs(tmp_path):
     the inputs hashes do not depend on the real core/, which others edit concurrently."""
     root = tmp_path / "project"
     (root / "core").mkdir(parents=True)
-    (root / "verification").mkdir()
+    (root / "verification" / "cases").mkdir(parents=True)
     (root / "pyproject.toml").write_text('[project]\nname = "x"\nversion = "0.1.0"\n')
+    for package in ("core", "verification", "verification/cases"):
+        (root / package / "__init__.py").write_text("")
     (root / "core" / "solver.py").write_text("ANSWER = 42\n")
+    (root / "verification" / "cases" / "fake_home.py").write_text("from core import solver\n")
     return {"reports_dir": tmp_path / "reports", "cache_dir": tmp_path / "cache", "root": root}
 
 
@@ -255,7 +262,7 @@ def test_cache_hit_miss_and_fresh(fakes, dirs):
     assert RUNS == {"fake-conv": 2, "fake-threshold": 3}
     assert sorted(fresh.ran) == ["fake-conv", "fake-threshold"]
 
-    # a change in the core is a change of every case's inputs
+    # a change in the core they import is a change of every case's inputs
     (dirs["root"] / "core" / "solver.py").write_text("ANSWER = 43\n")
     again = build(cases, dirs)
     assert RUNS == {"fake-conv": 3, "fake-threshold": 4} and again.cached == []

@@ -1,16 +1,28 @@
 """Where a report's numbers come from: versions, commit, machine, and the inputs of each case.
 
-The inputs hash of a case is what the cache is keyed by and what provenance.json records. It
-covers everything that can change the case's numbers without a version bump:
+The inputs hash of a case is what the report's cache is keyed by and what provenance.json
+records (:func:`case_inputs`, readable: each file with its sha256). It covers everything that
+can change the case's numbers without a version bump, and nothing else:
 
-- the case id, the tier and the tier's params;
-- the source of the case's module;
-- the "core version": the package version and a hash of every ``core/**/*.py`` source;
-- the "tools version": a hash of the helper modules of ``verification/`` that cases import
-  (``case.py``, ``convergence.py``, ``tables.py``, any new helper), excluding the
-  report-building modules listed in :data:`PRESENTATION_MODULES`, so that editing the report
-  layout does not invalidate every cached result;
-- the scene files ``scenes/**/*.toml`` (cases may load the paper's presets).
+- the case id, the tier and the tier's params; the package version;
+- the code the case runs (:func:`code_inputs`): the static import closure of the case's
+  module, i.e. its own file, the packages' ``__init__.py`` and every project module it
+  imports, directly or through another, anywhere in the file (the code imports lazily inside
+  functions: those count too). So a case reruns when one of *its* files changes: editing a
+  reference formula in ``theory/`` reruns the cases that import it, editing a verification
+  helper the cases that import it, editing ``core/`` the cases that run the solver;
+- the scene files ``scenes/**/*.toml`` (cases load the presets by path: all of them count).
+
+The sweeps' cache (:mod:`verification.cache`) is keyed the same way by its runner's module:
+``core.simulation`` for the DNS, so only the solver's own closure (``core/`` and what core
+imports) reruns a DNS.
+
+Only the project's own packages are followed (:func:`project_packages`), found on disk; the
+libraries' versions are not in the key: they are pinned (``constraints.txt``) and recorded,
+with any installed version that differs from its pin (:func:`environment`).
+
+``core_version`` and ``tools_sha256`` describe the checkout in provenance.json (the solver's
+and the verification helpers' sources); no cache is keyed by them.
 """
 
 from __future__ import annotations
@@ -22,6 +34,7 @@ import importlib.util
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 import tomllib
@@ -39,6 +52,10 @@ PRESENTATION_MODULES = frozenset(
 
 DEPENDENCIES = ("numpy", "scipy", "numba", "matplotlib", "pyvista", "vtk", "sympy", "pyamg",
                 "markdown", "tqdm")
+# the pinned environment: exact versions of everything the nox sessions install
+CONSTRAINTS = "constraints.txt"
+# what the nox sessions install (noxfile.py), from which the pins are made
+SESSION_EXTRAS = ("test", "viz", "verify", "bench", "dist", "lint")
 
 
 def now_iso() -> str:
@@ -92,15 +109,132 @@ def git_info(root: Path = ROOT) -> dict[str, Any]:
     }
 
 
+def installed_version(name: str) -> str | None:
+    """The installed version of distribution ``name`` (package metadata, nothing imported);
+    None when it is not installed."""
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return None
+
+
 def dependency_versions() -> dict[str, str | None]:
-    """Installed versions (from package metadata, without importing the packages)."""
+    """Installed versions of the main libraries (as shown in the report)."""
     out: dict[str, str | None] = {"python": platform.python_version()}
     for name in DEPENDENCIES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
+        out[name] = installed_version(name)
     return out
+
+
+# --- the pinned environment ------------------------------------------------------------------
+
+def canonical_name(name: str) -> str:
+    """PEP 503 name: ``Jinja2`` and ``jinja2``, ``typing_extensions`` and
+    ``typing-extensions`` are one distribution."""
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def _same_version(a: str, b: str) -> bool:
+    try:
+        from packaging.version import InvalidVersion, Version
+    except ImportError:  # packaging is not a dependency: compare the texts then
+        return a == b
+    try:
+        return Version(a) == Version(b)
+    except InvalidVersion:
+        return a == b
+
+
+def read_constraints(path: Path) -> dict[str, str]:
+    """``{canonical name: version}`` of the ``name==version`` lines of a constraints file
+    (comments, blank lines and environment markers ignored)."""
+    pins = {}
+    for line in path.read_text(encoding="utf-8").splitlines():
+        line = line.split("#", 1)[0].split(";", 1)[0].strip()
+        name, sep, version = line.partition("==")
+        if sep and name.strip() and version.strip():
+            pins[canonical_name(name.strip())] = version.strip()
+    return pins
+
+
+def environment(root: Path = ROOT) -> dict[str, Any]:
+    """The pinned environment and how this one compares: ``constraints`` (the file, or None
+    when the checkout has none), its ``constraints_sha256``, the number of ``pins``,
+    ``mismatched`` (each installed distribution whose version is not its pin: package,
+    pinned, installed), ``not_installed`` (pins this session does not need, e.g. pytest in
+    ``nox -s verify``) and ``matches`` (no mismatch)."""
+    path = root / CONSTRAINTS
+    if not path.is_file():
+        return {"constraints": None, "constraints_sha256": None, "pins": 0, "matches": None,
+                "mismatched": [], "not_installed": [],
+                "note": f"no {CONSTRAINTS} at the repository root: the environment is unpinned"}
+    pins = read_constraints(path)
+    mismatched, absent = [], []
+    for name, pinned in sorted(pins.items()):
+        installed = installed_version(name)
+        if installed is None:
+            absent.append(name)
+        elif not _same_version(installed, pinned):
+            mismatched.append({"package": name, "pinned": pinned, "installed": installed})
+    return {"constraints": CONSTRAINTS, "constraints_sha256": sha256_bytes(path.read_bytes()),
+            "pins": len(pins), "matches": not mismatched, "mismatched": mismatched,
+            "not_installed": absent}
+
+
+def session_requirements(root: Path = ROOT) -> list[str]:
+    """What the nox sessions install: the project's dependencies and those of every extra in
+    :data:`SESSION_EXTRAS` (requirement strings of pyproject.toml)."""
+    with open(root / "pyproject.toml", "rb") as fh:
+        project = tomllib.load(fh)["project"]
+    extras = project.get("optional-dependencies", {})
+    return [*project.get("dependencies", []), *(r for e in SESSION_EXTRAS
+                                                 for r in extras.get(e, []))]
+
+
+def frozen_requirements(requirements: list[str]) -> dict[str, tuple[str, str]]:
+    """``{canonical name: (name, installed version)}`` of ``requirements`` and everything
+    they require, transitively, as installed here (markers evaluated for this platform and
+    each requirement's extras). Raises LookupError naming a requirement not installed."""
+    from packaging.requirements import Requirement
+
+    out: dict[str, tuple[str, str]] = {}
+    seen: set[tuple[str, frozenset[str]]] = set()
+    todo = [Requirement(r) for r in requirements]
+    while todo:
+        req = todo.pop()
+        key = (canonical_name(req.name), frozenset(req.extras))
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            dist = metadata.distribution(req.name)
+        except metadata.PackageNotFoundError:
+            raise LookupError(f"{req.name} (required as {req}) is not installed: install the "
+                              "sessions' requirements first") from None
+        out[key[0]] = (dist.metadata["Name"], dist.version)
+        for text in dist.requires or []:
+            sub = Requirement(text)
+            if sub.marker is None or any(sub.marker.evaluate({"extra": e})
+                                         for e in (req.extras or {""})):
+                todo.append(sub)
+    return out
+
+
+def constraints_text(root: Path = ROOT) -> str:
+    """The constraints file for this environment: every distribution the sessions install
+    (:func:`session_requirements`, transitively), ``name==version``, sorted; the project
+    itself (installed editable) is not pinned."""
+    pins = frozen_requirements(session_requirements(root))
+    pins.pop(canonical_name("ibm-rebound-suite"), None)
+    extras = ",".join(SESSION_EXTRAS)
+    head = [f"# Exact versions of everything the nox sessions install (with -c {CONSTRAINTS}),",
+            "# so that a fresh machine rebuilds the committed report with the same libraries.",
+            "# Made by `python -m verification.provenance --write-constraints` in a venv with",
+            f'# pip install -e ".[{extras}]" (Python {platform.python_version()}, '
+            f"{platform.system()} {platform.machine()}).",
+            "# Refresh: nox -s pins (README.md, 'The pinned environment').", ""]
+    body = [f"{name}=={version}" for _, (name, version) in sorted(pins.items())]
+    return "\n".join(head + body) + "\n"
 
 
 def cpu_info() -> dict[str, Any]:
@@ -308,14 +442,15 @@ def clear_caches() -> None:
 
 def case_inputs(case: Any, tier: str, root: Path = ROOT) -> dict[str, Any]:
     """Everything the inputs hash covers, in a JSON-able form: the case id, tier and the
-    tier's params, the package version, ``code`` (:func:`code_inputs` of the case's module:
-    the case's own file, the verification, theory and core modules it imports) and the
-    scene files (cases read them by path, so all of ``scenes/``)."""
+    tier's params, the package version, the case's module and ``code`` (:func:`code_inputs`
+    of that module: its own file and the verification, theory and core modules it imports),
+    and the scene files (cases read them by path, so all of ``scenes/``)."""
     return {
         "case_id": case.id,
         "tier": tier,
         "params": case.params_for(tier),
         "version": package_version(root),
+        "module": case.module,
         "code": code_inputs(case.module, root),
         "scenes_sha256": scenes_hash(root),
     }
@@ -339,6 +474,7 @@ def collect(tier: str, root: Path = ROOT) -> dict[str, Any]:
         "tools_sha256": tools_hash(root),
         "scenes_sha256": scenes_hash(root),
         "dependencies": dependency_versions(),
+        "environment": environment(root),
         "python": {"version": platform.python_version(),
                    "implementation": platform.python_implementation(),
                    "executable": sys.executable},
@@ -346,3 +482,32 @@ def collect(tier: str, root: Path = ROOT) -> dict[str, Any]:
         "cpu": cpu_info(),
         "command": [Path(sys.argv[0]).name, *sys.argv[1:]],
     }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m verification.provenance --write-constraints``: (re)write constraints.txt
+    from this environment (``nox -s pins`` runs it in a fresh one)."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m verification.provenance")
+    parser.add_argument("--write-constraints", action="store_true",
+                        help=f"write {CONSTRAINTS} at the repository root from the installed "
+                             "versions of what the nox sessions install")
+    args = parser.parse_args(argv)
+    if not args.write_constraints:
+        print(json.dumps(environment(), indent=2))
+        return 0
+    try:
+        text = constraints_text()
+    except LookupError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    from core.atomic import write_text
+
+    write_text(ROOT / CONSTRAINTS, text)
+    print(f"wrote {ROOT / CONSTRAINTS} ({len(read_constraints(ROOT / CONSTRAINTS))} pins)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -474,33 +474,49 @@ _INPUT_PARTS = {
     "case_id": "case id",
     "tier": "tier",
     "params": "params (the tier's parameters)",
-    "case_source_sha256": "case source (its module in verification/cases/)",
-    "core.version": "package version",
-    "core.sources_sha256": "core sources (core/**/*.py)",
-    "tools_sha256": "tools (the verification helper modules)",
+    "version": "package version",
+    "module": "case module (where the case is registered)",
     "scenes_sha256": "scenes (scenes/**/*.toml)",
 }
+_MAX_FILES_NAMED = 8  # changed code files a staleness message names, the rest are counted
 
 
-def _flat(inputs: dict[str, Any]) -> dict[str, Any]:
-    """``{"core": {"version": v}}`` -> ``{"core.version": v}``, in JSON terms (tuples are
-    lists) so that recorded and current inputs compare like for like."""
-    out: dict[str, Any] = {}
-    for key, value in json.loads(json.dumps(inputs, sort_keys=True, default=repr)).items():
-        if isinstance(value, dict) and key != "params":
-            out.update({f"{key}.{k}": v for k, v in value.items()})
-        else:
-            out[key] = value
+def _jsonish(value: Any) -> Any:
+    """In JSON terms (tuples are lists), so recorded and current inputs compare alike."""
+    return json.loads(json.dumps(value, sort_keys=True, default=repr))
+
+
+def changed_files(old: Mapping[str, str], new: Mapping[str, str]) -> list[str]:
+    """The code files whose hash differs, each with how: ``core/x.py (edited)``, ``(now
+    imported)``, ``(no longer imported)``; in path order."""
+    out = []
+    for path in sorted(set(old) | set(new)):
+        if path not in old:
+            out.append(f"{path} (now imported)")
+        elif path not in new:
+            out.append(f"{path} (no longer imported)")
+        elif old[path] != new[path]:
+            out.append(f"{path} (edited)")
     return out
 
 
 def changed_inputs(recorded: dict[str, Any] | None, current: dict[str, Any]) -> list[str]:
-    """Which components of the case inputs differ (readable names)."""
+    """Which components of the case inputs differ (readable names): each code file that
+    changed (:func:`changed_files`), then the other parts."""
     if not isinstance(recorded, dict):
         return ["unknown (provenance.json records no inputs for it)"]
-    old, new = _flat(recorded), _flat(current)
+    if not isinstance(recorded.get("code"), dict):
+        return ["inputs recorded in an older format (before the keys followed the imports: "
+                "case source, core sources, tools)"]
+    old, new = _jsonish(recorded), _jsonish(current)
+    files = changed_files(old["code"], new.get("code", {}))
+    if len(files) > _MAX_FILES_NAMED:
+        files = [*files[:_MAX_FILES_NAMED],
+                 f"{len(files) - _MAX_FILES_NAMED} more code file(s)"]
     keys = [k for k in new if k not in old] + list(old)
-    return [_INPUT_PARTS.get(k, k) for k in dict.fromkeys(keys) if old.get(k) != new.get(k)]
+    parts = [_INPUT_PARTS.get(k, k) for k in dict.fromkeys(keys)
+             if k != "code" and old.get(k) != new.get(k)]
+    return files + parts
 
 
 def stale_report_problems(folder: Path, tier: str, registry: Mapping[str, Case],

@@ -108,8 +108,8 @@ def changed_by(root, rel, text="\n# edited\n"):
 # --- the closure -----------------------------------------------------------------------------
 
 def test_packages_are_found_on_disk(project):
-    # listed and present; present but not listed (theory); not "gone" (listed, absent)
-    # nor scripts/ (no __init__.py)
+    # present, listed or not (theory); not "gone" (listed, absent) nor scripts/ (no
+    # __init__.py)
     assert prov.project_packages(project) == ("core", "theory", "verification")
 
 
@@ -231,6 +231,20 @@ def test_the_solver_closure_holds_no_verification_or_benchmark_file():
     assert runner_code(run_scene)["code"] == code
     packages = prov.project_packages()
     assert {"core", "verification", "benchmarks"} <= set(packages)
+
+
+def test_every_package_on_disk_is_listed_in_pyproject():
+    """The keys follow every package on disk; a non-editable install takes only the listed
+    ones: a package missing from the list would be code the report ran but a user lacks."""
+    import tomllib
+
+    with open(ROOT / "pyproject.toml", "rb") as fh:
+        listed = set(tomllib.load(fh)["tool"]["setuptools"]["packages"])
+    on_disk = {init.parent.relative_to(ROOT).as_posix().replace("/", ".")
+               for top in prov.project_packages() for init in (ROOT / top).rglob("__init__.py")
+               if "__pycache__" not in init.parts}
+    assert not on_disk - listed, (f"add {sorted(on_disk - listed)} to [tool.setuptools] "
+                                  "packages of pyproject.toml")
 
 
 # --- the pinned environment ------------------------------------------------------------------

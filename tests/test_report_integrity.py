@@ -116,11 +116,11 @@ def test_damaged_cache_entry_is_recomputed_not_published(fakes, dirs):
 
 
 def test_cache_entry_with_a_missing_file_or_no_hashes_is_a_miss(fakes, dirs):
-    from verification.cache import ResultCache
+    from verification.cache import CaseCache
 
     first = build(fakes, dirs)
     key = first.results["cases"]["fake-plot"]["inputs_hash"]
-    cache = ResultCache(dirs["cache_dir"])
+    cache = CaseCache(dirs["cache_dir"])
     (dirs["cache_dir"] / key / "tables" / "T-PLOT-1.tex").unlink()
     entry, problem = cache.lookup(key)
     assert entry is None and problem == "tables/T-PLOT-1.tex: missing"

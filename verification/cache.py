@@ -3,7 +3,7 @@ the one for its key; anything else (torn, damaged, foreign, from before a format
 and the run that misses it computes the result again and overwrites it. Every file is
 written through :mod:`core.atomic` (a reader sees the old file or the new one).
 
-:class:`ResultCache`: the report's verification cases, keyed by the case's inputs hash
+:class:`CaseCache`: the report's verification cases, keyed by the case's inputs hash
 (:func:`verification.provenance.inputs_hash`). ``<cache_dir>/<hash>/`` holds
 ``record.json`` (the results.json record), ``meta.json`` (case id, tier, when and at which
 commit it was computed, the inputs, and the sha256 of every stored file under ``files``) and
@@ -11,7 +11,7 @@ the ``tables/`` and ``figures/`` the case wrote. The default ``.cache/verify/`` 
 by git. Entries are written into a temporary sibling and renamed into place, so a killed
 run leaves either a whole entry or none. An entry is only trusted when every file its record
 lists is there with the recorded hash: a truncated figure or an emptied table is damage,
-and damage is a miss (:meth:`ResultCache.lookup` says what is wrong, so the builder can say
+and damage is a miss (:meth:`CaseCache.lookup` says what is wrong, so the builder can say
 it too).
 
 :class:`SweepCache`: the sweeps' runs (:mod:`verification.sweep`), one JSON file per task,
@@ -84,7 +84,7 @@ def _json_default(x: Any) -> Any:
 
 # --- the report's case results ---------------------------------------------------------------
 
-class ResultCache:
+class CaseCache:
     def __init__(self, root: Path | str) -> None:
         self.root = Path(root)
 

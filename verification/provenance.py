@@ -300,19 +300,12 @@ def scenes_hash(root: Path = ROOT) -> str:
 # --- the code a result depends on: the static import closure ---------------------------------
 
 def project_packages(root: Path = ROOT) -> tuple[str, ...]:
-    """Top-level packages of the project at ``root``: the folders with an ``__init__.py``
-    that ``[tool.setuptools] packages`` of pyproject.toml lists, and any other top-level
-    folder with an ``__init__.py`` (a package being added is code all the same)."""
-    listed: set[str] = set()
-    try:
-        with open(root / "pyproject.toml", "rb") as fh:
-            listed = {str(p).split(".")[0] for p in
-                      tomllib.load(fh).get("tool", {}).get("setuptools", {}).get("packages", [])}
-    except (OSError, tomllib.TOMLDecodeError, AttributeError):
-        pass
-    found = {p.name for p in root.iterdir() if (p / "__init__.py").is_file()} \
-        if root.is_dir() else set()
-    return tuple(sorted(n for n in listed | found if (root / n / "__init__.py").is_file()))
+    """Top-level packages of the project at ``root``: its folders with an ``__init__.py``
+    (those pyproject.toml's ``[tool.setuptools] packages`` lists, and a package being added
+    before it is listed: code all the same), found on disk, sorted."""
+    if not root.is_dir():
+        return ()
+    return tuple(sorted(p.name for p in root.iterdir() if (p / "__init__.py").is_file()))
 
 
 def module_file(name: str, root: Path, packages: tuple[str, ...]) -> Path | None:

@@ -31,7 +31,14 @@ from typing import Any
 
 from core.atomic import write_bytes, write_text
 from verification import provenance as prov
-from verification.cache import CacheEntry, ResultCache, file_problems, listed_files, sha256_file
+from verification.cache import (
+    CacheEntry,
+    CaseCache,
+    changed_code,
+    file_problems,
+    listed_files,
+    sha256_file,
+)
 from verification.case import TIERS, Case, discover, run_case
 from verification.diff import ReportDiff, diff_results
 from verification.html import markdown_to_html
@@ -248,7 +255,7 @@ def build_report(
         shutil.rmtree(tmp)
     tmp.mkdir()
     try:
-        builder = _Builder(tmp, tier, registry, selected, ResultCache(cache_dir), fresh,
+        builder = _Builder(tmp, tier, registry, selected, CaseCache(cache_dir), fresh,
                            published, Path(raw_dir) if raw_dir else None, progress, echo, root)
         outcome = builder.build(previous_results(reports_dir, version), version, t_start)
         _publish(tmp, published, reports_dir, version)
@@ -269,7 +276,7 @@ class _Builder:
     that go with it, checked against their recorded hashes before they are reused."""
 
     def __init__(self, tmp: Path, tier: str, registry: dict[str, Case], selected: list[str],
-                 cache: ResultCache, fresh: bool, published: Path, raw_dir: Path | None,
+                 cache: CaseCache, fresh: bool, published: Path, raw_dir: Path | None,
                  progress: bool, echo: Callable[[str], None] | None, root: Path) -> None:
         self.tmp, self.tier, self.registry, self.selected = tmp, tier, registry, selected
         self.cache, self.fresh, self.published = cache, fresh, published
@@ -487,17 +494,13 @@ def _jsonish(value: Any) -> Any:
 
 
 def changed_files(old: Mapping[str, str], new: Mapping[str, str]) -> list[str]:
-    """The code files whose hash differs, each with how: ``core/x.py (edited)``, ``(now
-    imported)``, ``(no longer imported)``; in path order."""
-    out = []
-    for path in sorted(set(old) | set(new)):
-        if path not in old:
-            out.append(f"{path} (now imported)")
-        elif path not in new:
-            out.append(f"{path} (no longer imported)")
-        elif old[path] != new[path]:
-            out.append(f"{path} (edited)")
-    return out
+    """The code files whose hash differs (:func:`verification.cache.changed_code`), each
+    with how: ``core/x.py (edited)``, ``(now imported)``, ``(no longer imported)``."""
+    def how(path: str) -> str:
+        return "now imported" if path not in old else \
+            "no longer imported" if path not in new else "edited"
+
+    return [f"{path} ({how(path)})" for path in changed_code(old, new)]
 
 
 def changed_inputs(recorded: dict[str, Any] | None, current: dict[str, Any]) -> list[str]:

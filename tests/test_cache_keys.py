@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from verification import provenance as prov
-from verification.cache import runner_code, sweep_cache_version
+from verification.cache import SweepCache, runner_code, sweep_cache_version
 from verification.report import changed_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -218,6 +218,21 @@ def test_a_module_outside_the_project_counts_by_its_own_source(project, tmp_path
     monkeypatch.syspath_prepend(str(tmp_path))
     code = prov.code_inputs("outside_mod", project)
     assert list(code) == ["<outside_mod>", "theory/__init__.py", "theory/seed.py"]
+
+
+def test_a_sweep_entry_is_used_only_when_whole_and_its_own(tmp_path):
+    store = SweepCache(tmp_path)
+    path = store.put("v1", "k1", {"result": {"y": 4}, "inputs": {"runner": "m:f"}})
+    assert path == tmp_path / "v1" / "k1.json"
+    assert store.get("v1", "k1")["result"] == {"y": 4}
+    assert store.get("v2", "k1") is None and store.get("v1", "k2") is None  # no such entry
+    store.path("v1", "k2").write_text(path.read_text())  # another key's entry, copied
+    assert store.get("v1", "k2") is None
+    path.write_text(path.read_text()[:20])  # torn
+    assert store.get("v1", "k1") is None
+    with pytest.raises(TypeError):  # not JSON-able: nothing written, the old file stays
+        store.put("v1", "k2", {"result": {"y": object()}})
+    assert sorted(p.name for p in (tmp_path / "v1").iterdir()) == ["k1.json", "k2.json"]
 
 
 # --- the real tree ---------------------------------------------------------------------------

@@ -199,7 +199,8 @@ def changed_code(old: dict[str, str], new: dict[str, str]) -> list[str]:
 
 class SweepCache:
     """One JSON file per finished run: ``<root>/<version>/<key>.json`` holding ``key``,
-    ``version``, ``result`` and what the run was (runner, code, task, host, times)."""
+    ``version``, ``result`` and what the run was (``inputs``: :func:`runner_code`; the
+    task, host, times)."""
 
     def __init__(self, root: Path | str) -> None:
         self.root = Path(root)

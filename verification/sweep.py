@@ -479,7 +479,7 @@ def _collect(fut: Any, key: str, version: str, ident: dict[str, Any], task: Any,
     result = rec["result"]
     computed = now_iso()
     if store is not None and cacheable(result):
-        store.put(version, key, {**ident, "computed": computed, **where,
+        store.put(version, key, {"inputs": ident, "computed": computed, **where,
                                  "task": _task_record(task), "result": result})
     return result, {"origin": "ran", "computed": computed, **where}
 

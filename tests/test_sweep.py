@@ -283,9 +283,9 @@ def test_cache_version_follows_core_sources_package_version_and_runner(tmp_path)
     assert sweep_cache_version(square, root) == v0  # stable
     assert sweep_cache_version(ode_runner, root) != v0 and \
         sweep_cache_version(counting_runner, root) != v0
-    # core/scene.py: this module (square's) imports core.scene; a module it does not
+    # core/scene/: this module (square's) imports core.scene; a module it does not
     # import (directly or through core.scene) is not part of its version
-    with open(root / "core" / "scene.py", "a") as fh:
+    with open(root / "core" / "scene" / "model.py", "a") as fh:
         fh.write("\n# a comment is a new core version\n")
     provenance.clear_caches()
     v1 = sweep_cache_version(square, root)

@@ -143,7 +143,9 @@ def _sweep(args: argparse.Namespace) -> int:
     except sweep.SweepSpecError as exc:
         print(exc, file=sys.stderr)
         return 2
-    cache_dir = Path(args.cache_dir) if args.cache_dir else sweep.CACHE_ROOT
+    from verification.cache import SWEEP_CACHE_ROOT
+
+    cache_dir = Path(args.cache_dir) if args.cache_dir else SWEEP_CACHE_ROOT
     message = _folder_error(spec, args, cache_dir)
     if message is not None:
         print(message, file=sys.stderr)

@@ -101,14 +101,14 @@ def grid_scene(base, viscosity: float, cells_per_diameter: float, gap_cells: int
 def run_scenes(scenes: Sequence[Any], ctx: Any = None, desc: str = "rebound",
                workers: int | None = None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Run scenes through :func:`verification.sweep.run_sweep` (process pool, cached by scene
-    hash and core version; resumes). Returns (results, info) in the order of ``scenes``;
+    hash and solver code; resumes). Returns (results, info) in the order of ``scenes``;
     ``info[i]`` has ``origin`` (cached/ran/failed), ``wall_time_s`` and ``cpu_time_s``."""
-    from verification import sweep
+    from verification import cache, sweep
 
     progress = bool(getattr(ctx, "progress", False))
     # the cache root is read at call time (a cost measurement may point it to a fresh folder)
     res = sweep.run_sweep(list(scenes), workers=workers, progress=progress, desc=desc,
-                          cache_dir=sweep.CACHE_ROOT)
+                          cache_dir=cache.SWEEP_CACHE_ROOT)
     return list(res), list(res.info)
 
 

@@ -689,7 +689,8 @@ def run(ctx) -> None:
 def _run_all(ctx, p, runs, cache_dir: Any = "default"):
     """Every run of the case through the sweep runner (parallel, cached); returns the
     records and the CPU time of each, by label."""
-    from verification.sweep import CACHE_ROOT, run_sweep
+    from verification.cache import SWEEP_CACHE_ROOT
+    from verification.sweep import run_sweep
 
     tasks = []
     for sid, (scene, ref) in runs.items():
@@ -701,7 +702,7 @@ def _run_all(ctx, p, runs, cache_dir: Any = "default"):
                                                      tasks[i]["label"]))
     res = run_sweep([tasks[i] for i in order], runner=run_probe, workers=p["workers"],
                     progress=ctx.progress, desc="hard-cases",
-                    cache_dir=CACHE_ROOT if cache_dir == "default" else cache_dir)
+                    cache_dir=SWEEP_CACHE_ROOT if cache_dir == "default" else cache_dir)
     recs = {tasks[i]["label"]: r for i, r in zip(order, res, strict=True)}
     cpu = {tasks[i]["label"]: inf.get("cpu_time_s") for i, inf in zip(order, res.info,
                                                                         strict=True)}

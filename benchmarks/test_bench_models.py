@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from core import models as M
-from core import ode_model as O
+from theory import ode as O
+from theory import seed as M
 
 N = 1_000_000
 SCENE = dict(radius=1e-3, rho_p=8000.0, rho_f=1000.0, v_t=0.3, eta=0.01)

@@ -1,5 +1,7 @@
 """The solver under test: MAC grid, elliptic solvers, fluid stepper, immersed boundary, rigid
-body, contact, scenes, simulation driver, diagnostics and the seed's reduced-order models.
+body, contact, scenes, simulation driver and diagnostics. The seed's reduced-order models
+and the reference formulas are in ``theory`` (its docstring says which of them the solver
+uses, and why).
 
 Threads: the core runs single-threaded by default (BLAS and numba kernels). On a shared
 2-core machine, multithreaded BLAS on these small, skinny products is slower than one thread

@@ -123,6 +123,7 @@ def _g(x: Any, fmt: str = ".4g", unit: str = "", why: str | None = None) -> str:
 def summary(scene) -> str:
     """One paragraph: what will run."""
     from core.scene import grid_shape
+    from theory import dimensionless
 
     nx, ny = grid_shape(scene)
     dom, fl, b, c, r = scene.domain, scene.fluid, scene.body, scene.contact, scene.run
@@ -141,8 +142,8 @@ def summary(scene) -> str:
         vt = scene.estimated_terminal_velocity
         if vt is not None:
             D = 2.0 * b.radius
-            st = (b.density + fl.density) * D * vt / (9.0 * mu)
-            re = fl.density * D * vt / mu
+            st = float(dimensionless.stokes_number(b.density, fl.density, D, vt, mu))
+            re = float(dimensionless.reynolds_number(fl.density, D, vt, mu))
             tgt = f" (target {fl.target_stokes:g})" if fl.target_stokes is not None else ""
             parts.append(f"Estimated V_t = {vt:.4g} m/s, St = {st:.4g}{tgt}, Re = {re:.4g}.")
     if c is not None:
@@ -171,7 +172,7 @@ def summary(scene) -> str:
 def results_text(res: dict[str, Any], eta: float | None = None) -> str:
     """The derived results, one per line (``eta``: compare V_c/V_t with the closed form).
     A value the run did not measure shows as "n/a (why)"."""
-    from core import models
+    from theory import seed
 
     rows = []
     if "V_t" in res:
@@ -184,7 +185,7 @@ def results_text(res: dict[str, Any], eta: float | None = None) -> str:
                  ("Re", _g(res.get("Re"), ".4g")), ("St", _g(res.get("St"), ".4g"))]
         St, vcvt = res.get("St"), res.get("Vc_over_Vt")
         if St is not None and vcvt is not None and eta is not None and St > 0:
-            cf = float(models.vc_over_vt(St, models.critical_stokes(eta)))
+            cf = float(seed.vc_over_vt(St, seed.critical_stokes(eta)))
             rows.append(("V_c/V_t", f"{vcvt:.4f} (closed form 1 - St_c/St = {cf:.4f})"))
         mg = res.get("min_gap")
         rows.append(("min gap", f"{_g(mg, '.4g', 'm')} ({_g(res.get('min_gap_over_R'), '.4g')}"

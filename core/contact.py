@@ -6,7 +6,9 @@ dashpot). The stiffness is set at contact onset from the velocity ``V_c`` then:
 
     T_H = [((m/L) / E)^2 R / (2 V_c)]^(1/5),      k_n = (m/L) pi^2 / (alpha T_H)^2,
 
-so that a dry, undamped contact lasts ``alpha T_H`` (seed, eqs. kn and Tc). The body is
+so that a dry, undamped contact lasts ``alpha T_H`` (seed, eqs. kn and Tc:
+:func:`hertz_time`, :func:`spring_stiffness`, array functions; the ODE model
+``theory.ode`` uses them too, so its spring is this one). The body is
 integrated exactly through a contact for a force held constant over the step (see
 ``body.py``), so contact onset and end are events located inside a step, not found a step
 late.
@@ -17,7 +19,34 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from core.models import hertz_time, spring_stiffness
+import numpy as np
+
+from theory.validation import checked_array, scalar_or_array
+
+
+def hertz_time(mass_per_length, youngs_modulus, radius, v_c):
+    """[Tc] Hertz-like contact time of the seed, ``T_H = [((m/L)/E)^2 R/(2 V_c)]^(1/5)``.
+
+    ``mass_per_length`` is ``m/L = rho_p pi R^2`` (kg/m, the solid's mass, no added mass),
+    ``youngs_modulus`` E (Pa), ``radius`` R (m), ``v_c`` the velocity at contact onset (m/s;
+    only its magnitude enters, so a signed, downward ``V_c`` is accepted; 0 is refused).
+    """
+    m = checked_array("mass_per_length", mass_per_length, low=0.0)
+    E = checked_array("youngs_modulus", youngs_modulus, low=0.0)
+    R = checked_array("radius", radius, low=0.0)
+    v = np.abs(checked_array("v_c", v_c))
+    if np.any(v == 0.0):
+        raise ValueError("v_c must be a finite, non-zero velocity (|v_c| > 0)")
+    return scalar_or_array(((m / E) ** 2 * R / (2.0 * v)) ** 0.2)
+
+
+def spring_stiffness(mass_per_length, alpha, t_h):
+    """[kn] ``k_n = (m/L) pi^2/(alpha T_H)^2`` (N/m^2 per unit length): the stiffness whose
+    dry contact time ``pi sqrt((m/L)/k_n)`` is ``alpha T_H``."""
+    m = checked_array("mass_per_length", mass_per_length, low=0.0)
+    alpha = checked_array("alpha", alpha, low=0.0)
+    t_h = checked_array("t_h", t_h, low=0.0)
+    return scalar_or_array(m * np.pi**2 / (alpha * t_h) ** 2)
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,8 @@
   they split the approach's loss into an outer part and a thin-film part, which the
   lubrication theory predicts on its own.
 - ``e = -V_r / V_t``; ``t_c``: contact duration; ``Re = rho_f D |V_t| / mu``,
-  ``St = rho* D |V_t| / (9 mu)`` with ``rho* = rho_p + C_M rho_f`` (``C_M = 1``).
+  ``St = rho* D |V_t| / (9 mu)`` with ``rho* = rho_p + C_M rho_f`` (``C_M = 1``), from
+  :mod:`theory.dimensionless` (the closed forms' definitions, the same bits).
 
 What a number means depends on why the run stopped (``status``, ``message``; the vocabulary
 of ``scenes/README.md``, "Results of a run"), so a run that did not measure ``e`` never shows
@@ -32,6 +33,8 @@ import math
 from typing import Any
 
 import numpy as np
+
+from theory.dimensionless import reynolds_number, stokes_number
 
 # a plateau: the velocity stays within this fraction of V_t over PLATEAU_SPAN D/V_t
 PLATEAU_TOL = 0.01
@@ -78,8 +81,8 @@ def derived_results(series: dict[str, np.ndarray], events: list, *, radius: floa
         span = PLATEAU_SPAN * D / abs(vt)
         near = before & (np.abs(v - vt) <= PLATEAU_TOL * abs(vt))
         out["plateau"] = bool(np.any(near) and (t[near].max() - t[near].min()) >= span)
-        out["Re"] = rho_f * D * abs(vt) / mu
-        out["St"] = (rho_p + C_M * rho_f) * D * abs(vt) / (9.0 * mu)
+        out["Re"] = float(reynolds_number(rho_f, D, abs(vt), mu))
+        out["St"] = float(stokes_number(rho_p, rho_f, D, abs(vt), mu, C_M))
         measured, out["V_t_reason"] = _terminal_velocity_reason(
             out["plateau"], onset is not None, k == int(np.flatnonzero(before)[-1]))
         if not measured:

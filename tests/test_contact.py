@@ -1,6 +1,6 @@
 """Spring contact (core/contact.py) and the exact piecewise body integrator (core/body.py):
-dry contact duration and restitution, onset located inside a step, release in contact,
-energy conservation."""
+the seed's stiffness rule (T_H, k_n), dry contact duration and restitution, onset located
+inside a step, release in contact, energy conservation."""
 
 from __future__ import annotations
 
@@ -12,9 +12,24 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from core.body import BodyState, RigidDisc
-from core.contact import SpringContact
+from core.contact import SpringContact, hertz_time, spring_stiffness
+from theory.seed import contact_time
 
 R, RHO_P, RHO_F = 1e-3, 8000.0, 1000.0
+
+
+def test_hertz_time_and_stiffness():
+    R, E, rho_p, alpha = 1e-3, 3e9, 8000.0, 4.0
+    m = rho_p * math.pi * R**2
+    t_h = hertz_time(m, E, R, 0.3)
+    assert t_h == pytest.approx(((m / E) ** 2 * R / 0.6) ** 0.2, rel=1e-14)
+    assert hertz_time(m, E, R, -0.3) == t_h  # a signed (downward) V_c is accepted
+    assert hertz_time(m, E, R, 0.3 * 32) == pytest.approx(t_h / 2, rel=1e-13)  # V_c^(-1/5)
+    k = spring_stiffness(m, alpha, t_h)
+    assert contact_time(m, k) == pytest.approx(alpha * t_h, rel=1e-14)  # dry contact time
+    with pytest.raises(ValueError, match="v_c"):
+        hertz_time(m, E, R, 0.0)
+
 
 
 def _body(alpha=1.0, E=3e9, eta=0.01, gravity=0.0, dry_restitution=1.0):

@@ -263,7 +263,8 @@ def test_coarse_jeffrey_onishi_within_a_priori_bound():
     radius a' in [a - h, a] (h the body cell size): its force lies between the exact force
     at d/a' and the one at d/a (Jeffrey & Onishi's F/(mu V) depends on d/a only, and
     decreases with it). Box 40 a: its effect at d/a = 2 is 5e-4 (stokes-cylinder-wall)."""
-    from verification.ibm_setups import jeffrey_onishi, steady_wall_force
+    from theory.lubrication import jeffrey_onishi
+    from verification.ibm_setups import steady_wall_force
 
     cpd = 20
     h = 2.0 / cpd

@@ -13,7 +13,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from core import models as M
+from theory import dimensionless
+from theory import seed as M
 from verification import rebound_study as RS
 
 
@@ -179,7 +180,8 @@ def test_monotone_violation():
 
 
 def test_oscillator_matches_core_model():
-    mu, eta, t_c, ms = 0.012, 0.01, 2e-5, RS.m_star(8000.0, 1000.0, 1e-3)
+    mu, eta, t_c, ms = 0.012, 0.01, 2e-5, float(
+        dimensionless.added_mass_per_length(8000.0, 1000.0, 1e-3))
     lam = M.lubrication_coefficient(mu, eta)
     assert RS.oscillator_vr_vc(mu, eta, t_c, ms) == pytest.approx(
         -float(M.vr_over_vc(lam, t_c, ms)), rel=1e-14)
@@ -242,13 +244,12 @@ def test_film_loss_is_the_integral_of_the_lubrication_force():
 
     from scipy.integrate import quad
 
-    from core import models as M
     from verification.cases.rebound_st_sweep import film_loss_lubrication
 
     R, mu, rho_p, rho_f, v_t, eta = 1e-3, 2e-3, 8000.0, 1000.0, 0.4, 0.01
     m_star = (rho_p + rho_f) * math.pi * R**2
     dv, _ = quad(lambda z: 6 / math.sqrt(2) * math.pi * mu * (R / z) ** 1.5, eta * R, 0.1 * R)
-    St = float(M.stokes_number(rho_p, rho_f, 2 * R, v_t, mu))
+    St = float(dimensionless.stokes_number(rho_p, rho_f, 2 * R, v_t, mu))
     assert math.isclose(dv / m_star / v_t, film_loss_lubrication(St, eta), rel_tol=1e-9)
 
 

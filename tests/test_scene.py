@@ -1,10 +1,10 @@
-"""Scene format (core/scene.py) and the Stokes-number targeting (core/drag.py).
+"""Scene format (core/scene.py) and the Stokes-number targeting (theory/drag.py).
 
 Presets load and mean what they say; the canonical dict round-trips (dict and TOML) with the
 same hash; the hash follows values, not key order; bad scenes of every kind raise exactly one
 SceneError naming the offending key(s) (never another exception); the drag estimate
-reproduces Faxen's lambda(k) at Re -> 0 and White's correlation at Re >> 1; the St targeting
-round-trips to 1e-8.
+reproduces Faxen's lambda(k) at Re -> 0 and White's correlation at Re >> 1 (the presets; the
+estimate's own tests are in tests/test_theory_drag.py); the St targeting round-trips to 1e-8.
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from core import drag
 from core.scene import (
     GAP_CELLS_ADVISED,
     MIN_GAP_CELLS,
@@ -34,6 +33,7 @@ from core.scene import (
     parse_scene,
     reference_markdown,
 )
+from theory import dimensionless, drag
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "scenes"
@@ -100,9 +100,10 @@ def test_seed_preset_is_the_seed_scene():
     assert s.run.stop == "rebound" and s.warnings == ()
     # density ratio 8: rho* = 9 rho_f, so St = Re exactly (C_M = 1), and St hits the target
     mu, v = s.fluid_viscosity, s.estimated_terminal_velocity
-    st_ = drag.stokes_number(R, s.body.density, s.fluid.density, mu, v)
+    st_ = dimensionless.stokes_number(s.body.density, s.fluid.density, 2 * R, v, mu)
     assert st_ == pytest.approx(40.0, rel=1e-8)
-    assert drag.reynolds_number(R, s.fluid.density, mu, v) == pytest.approx(st_, rel=1e-12)
+    assert dimensionless.reynolds_number(s.fluid.density, 2 * R, v, mu) == pytest.approx(
+        st_, rel=1e-12)
     assert s.confinement_half_width == 20 * R
     # the seed's resolution: 20 cells across eta R at the wall, 30 per diameter on the path
     g = build_grid(s)
@@ -129,7 +130,7 @@ def test_settling_channel_preset_is_low_re_and_faxen_limited():
     assert s.contact is None and s.run.stop == "t_end" and s.body.dofs == ("y",)
     assert (s.domain.left, s.domain.right) == ("symmetry", "wall")
     R, v, mu = s.body.radius, s.estimated_terminal_velocity, s.fluid_viscosity
-    assert drag.reynolds_number(R, s.fluid.density, mu, v) <= 0.1
+    assert dimensionless.reynolds_number(s.fluid.density, 2 * R, v, mu) <= 0.1
     lam = drag.faxen_lambda(R / s.confinement_half_width)
     weight = (s.body.density - s.fluid.density) * s.fluid.gravity * math.pi * R**2
     assert v == pytest.approx(weight / (mu * lam), rel=1e-12)
@@ -713,78 +714,7 @@ def test_with_overrides_for_sweeps():
     assert x.contact is None
 
 
-# --- drag estimate and St targeting -------------------------------------------------------------
-
-def _faxen_reference(k):
-    """VERIFICATION.md: lambda = 4 pi / (ln(1/k) - 0.9157 + 1.7244 k^2 - 1.7302 k^4
-    + 2.4056 k^6 - 4.5913 k^8)."""
-    return 4 * math.pi / (math.log(1 / k) - 0.9157 + 1.7244 * k**2 - 1.7302 * k**4
-                          + 2.4056 * k**6 - 4.5913 * k**8)
-
-
-@pytest.mark.parametrize("k,lam", [(0.05, 6.028966), (0.1, 8.950671), (0.2, 16.53279),
-                                   (0.3, 29.16263)])
-def test_faxen_lambda_values(k, lam):
-    assert drag.faxen_lambda(k) == pytest.approx(_faxen_reference(k), rel=1e-14)
-    assert drag.faxen_lambda(k) == pytest.approx(lam, rel=2e-6)
-
-
-@pytest.mark.parametrize("k", [0.02, 0.05, 0.1, 0.2, 0.3])
-def test_terminal_velocity_reproduces_faxen_at_tiny_re(k):
-    R, rho_p, rho_f, g = 1e-3, 1100.0, 1000.0, 9.81
-    mu = 50.0  # Re ~ 1e-7
-    v = drag.terminal_velocity_estimate(R, rho_p, rho_f, mu, g, R / k)
-    weight = (rho_p - rho_f) * g * math.pi * R**2
-    assert drag.reynolds_number(R, rho_f, mu, v) < 1e-5
-    assert weight / (mu * v) == pytest.approx(_faxen_reference(k), rel=1e-12)
-
-
-def test_terminal_velocity_follows_white_at_high_re_and_blend_is_max():
-    R, rho_p, rho_f, g, mu = 1e-3, 8000.0, 1000.0, 9.81, 1e-4
-    v = drag.terminal_velocity_estimate(R, rho_p, rho_f, mu, g, math.inf)
-    re = drag.reynolds_number(R, rho_f, mu, v)
-    assert re > 1000
-    weight = (rho_p - rho_f) * g * math.pi * R**2
-    assert 0.5 * rho_f * v**2 * 2 * R * drag.white_drag_coefficient(re) == pytest.approx(
-        weight, rel=1e-12)
-    for vv in (1e-6, 1e-3, 0.1, 1.0):
-        f_s = mu * vv * drag.faxen_lambda(0.05)
-        f_i = 0.5 * rho_f * vv**2 * 2 * R * drag.white_drag_coefficient(
-            drag.reynolds_number(R, rho_f, mu, vv))
-        assert drag.drag_force(vv, R, rho_f, mu, 20 * R) == pytest.approx(max(f_s, f_i),
-                                                                           rel=1e-12)
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.floats(0.05, 2000), st.floats(1e-4, 1e-2), st.floats(1.05, 20),
-       st.floats(0.01, 0.4), st.floats(0.0, 1.0))
-def test_st_targeting_round_trips(target, R, ratio, k, C_M):
-    rho_f = 1000.0
-    mu = drag.viscosity_for_stokes(target, R, ratio * rho_f, rho_f, 9.81, R / k, C_M)
-    v = drag.terminal_velocity_estimate(R, ratio * rho_f, rho_f, mu, 9.81, R / k)
-    assert drag.stokes_number(R, ratio * rho_f, rho_f, mu, v, C_M) == pytest.approx(
-        target, rel=1e-8)
-
-
-@FAST
-@given(st.floats(1e-4, 1.0), st.floats(1.01, 10))
-def test_st_decreases_with_viscosity(mu, factor):
-    def st_(m):
-        v = drag.terminal_velocity_estimate(1e-3, 8000, 1000, m, 9.81, 0.02)
-        return drag.stokes_number(1e-3, 8000, 1000, m, v)
-    assert st_(mu * factor) < st_(mu)
-
-
-def test_drag_errors_are_clear_value_errors():
-    with pytest.raises(ValueError, match="does not settle"):
-        drag.terminal_velocity_estimate(1e-3, 900, 1000, 0.01, 9.81, 0.02)
-    with pytest.raises(ValueError, match="Faxen"):
-        drag.terminal_velocity_estimate(1e-3, 8000, 1000, 0.01, 9.81, 1.5e-3)
-    with pytest.raises(ValueError, match="not reachable"):
-        drag.viscosity_for_stokes(1e30, 1e-3, 8000, 1000, 9.81, 0.02)
-    with pytest.raises(ValueError, match="mu"):
-        drag.terminal_velocity_estimate(1e-3, 8000, 1000, math.nan, 9.81, 0.02)
-
+# --- St targeting (the drag estimate itself: tests/test_theory_drag.py) ---------------------
 
 def test_scene_viscosity_from_target_stokes_matches_drag_module():
     s = _load("seed-rebound")
@@ -793,7 +723,8 @@ def test_scene_viscosity_from_target_stokes_matches_drag_module():
         mu = drag.viscosity_for_stokes(target, 1e-3, 8000.0, 1000.0, 9.81, 0.02)
         assert t.fluid_viscosity == mu
         v = t.estimated_terminal_velocity
-        assert drag.stokes_number(1e-3, 8000.0, 1000.0, mu, v) == pytest.approx(target, 1e-8)
+        assert dimensionless.stokes_number(8000.0, 1000.0, 2 * 1e-3, v, mu) == pytest.approx(
+            target, 1e-8)
 
 
 def test_dump_toml_escapes_strings():

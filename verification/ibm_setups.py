@@ -1,5 +1,6 @@
-"""Shared grids, references and solver set-ups of the IBM verification cases
-(``stokes-cylinder-wall``, ``settling-channel``) and of ``tests/test_ibm.py``.
+"""Shared grids and solver set-ups of the IBM verification cases (``stokes-cylinder-wall``,
+``settling-channel``) and of ``tests/test_ibm.py``. Their references (Jeffrey & Onishi,
+Faxen) are in ``theory.lubrication`` and ``theory.drag``.
 
 Units: the steady Stokes problems are solved in units of the radius (``R = 1``,
 ``mu = rho = 1``, ``|V| = 1``): the force per unit length divided by ``mu V`` is then the
@@ -33,17 +34,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.boundaries import Boundaries
-from core.drag import faxen_lambda
 from core.fluid import FluidSolver
 from core.grid import FILM_FACTOR, Grid, banded_axis
 from core.ibm import DiscIBM
 from core.steady import steady_stokes
+from theory.drag import faxen_lambda, faxen_terminal_velocity
 
 __all__ = [
-    "jeffrey_onishi",
-    "jeffrey_onishi_small_gap",
-    "faxen_lambda",
-    "faxen_terminal_velocity",
     "wall_bands",
     "wall_grid",
     "steady_wall_force",
@@ -55,30 +52,6 @@ __all__ = [
     "settle",
     "WallResult",
 ]
-
-
-# --------------------------------------------------------------------------- references
-
-def jeffrey_onishi(d_over_a: float) -> float:
-    """``F/(mu V) = 4 pi / (alpha - tanh alpha)``, ``cosh alpha = d/a`` (Jeffrey & Onishi,
-    Q. J. Mech. Appl. Math. 34, 1981): exact Stokes force per unit length on a cylinder
-    moving normal to a plane wall."""
-    al = math.acosh(float(d_over_a))
-    return 4.0 * math.pi / (al - math.tanh(al))
-
-
-def jeffrey_onishi_small_gap(d_over_a: float) -> float:
-    """Lubrication expansion ``3 sqrt 2 pi (a/h)^(3/2) [1 + 21/20 h/a + 249/5600 (h/a)^2]``."""
-    e = float(d_over_a) - 1.0
-    return 3.0 * math.sqrt(2.0) * math.pi * e**-1.5 * (1.0 + 21.0 / 20.0 * e
-                                                      + 249.0 / 5600.0 * e * e)
-
-
-def faxen_terminal_velocity(radius: float, rho_p: float, rho_f: float, mu: float,
-                            gravity: float, half_width: float) -> float:
-    """``U_t = (rho_p - rho_f) g pi a^2 / (mu lambda(k))``, ``k = a/l`` (Faxen)."""
-    lam = faxen_lambda(radius / half_width)
-    return (rho_p - rho_f) * gravity * math.pi * radius**2 / (mu * lam)
 
 
 # --------------------------------------------------------------------------- wall problem
@@ -242,7 +215,7 @@ def settling_scene(k: float, cells_per_diameter: float, reynolds: float,
     W = (rho_p - rho_f) * gravity * math.pi * radius**2
     # Re = rho_f 2R V_t / mu with V_t = W / (mu lam)  ->  mu^2 = 2 R rho_f W / (lam Re)
     mu = math.sqrt(2.0 * radius * rho_f * W / (lam * reynolds))
-    v_t = W / (mu * lam)
+    v_t = faxen_terminal_velocity(radius, rho_p, rho_f, mu, gravity, radius / k)
     m = rho_p * math.pi * radius**2
     tau_b = m / (mu * lam)
     t_visc = (radius / k) ** 2 * rho_f / mu

@@ -10,7 +10,7 @@ on the physics and the grid asked for: the same point asked by two cases is run 
   across ``eta R``, release from 30 R) or ``seed-rebound.toml`` (full tier: the seed's
   94 x 1500 grid, release from 90 R).
 * :func:`st_scene`: a base with ``fluid.target_stokes``, ``contact.eta``, ``contact.alpha``;
-  the viscosity is solved from the target (core/drag.py); the St the DNS reached is measured
+  the viscosity is solved from the target (theory/drag.py); the St the DNS reached is measured
   and is the one used everywhere below.
 * :func:`grid_scene`: a base with a fixed viscosity and grid keys only (grid studies).
 
@@ -32,10 +32,11 @@ data in ``tests/test_rebound_study.py``):
   is from the models' 1.
 * :func:`fit_power_law`: ``St_c = A eta^b`` by least squares in log-log.
 
-Model curves (``core.models``): ``e_RB``, ``e_Iz``, the finite-start form of ``V_c/V_t``,
+Model curves (``theory.seed``): ``e_RB``, ``e_Iz``, the finite-start form of ``V_c/V_t``,
 and the damped oscillator [Vr_Vc0] with the measured contact time,
 ``-V_r/V_c = exp(-lambda t_c / 2 m*)``, ``lambda = (6/sqrt 2) pi mu eta^(-3/2)``,
-``m* = (rho_p + rho_f) pi R^2``.
+``m* = (rho_p + rho_f) pi R^2`` (``theory.dimensionless``). :func:`oscillator_vr_vc` and
+:func:`spring_time` evaluate them at measured values, NaN where the run measured none.
 """
 
 from __future__ import annotations
@@ -48,7 +49,8 @@ from typing import Any
 
 import numpy as np
 
-from core import models as M
+from theory import dimensionless
+from theory import seed as M
 from verification.provenance import ROOT
 
 SCENES = ROOT / "scenes"
@@ -199,7 +201,9 @@ def make_run(scene: Any, res: Mapping[str, Any], info: Mapping[str, Any]) -> Run
         cells=int((res.get("grid") or {}).get("n_cells") or 0),
         wall_time_s=_f(info.get("wall_time_s")), cpu_time_s=_f(info.get("cpu_time_s")),
         origin=str(info.get("origin", "?")),
-        mstar=m_star(scene.body.density, scene.fluid.density, scene.body.radius),
+        mstar=float(dimensionless.added_mass_per_length(scene.body.density,
+                                                        scene.fluid.density,
+                                                        scene.body.radius)),
         V_gap_1R=_f(res.get("V_gap_1R")), V_gap_0p1R=_f(res.get("V_gap_0p1R")))
 
 
@@ -442,17 +446,12 @@ def monotone_violation(x: Sequence[float], y: Sequence[float]) -> float:
 
 # --------------------------------------------------------------------------- models
 
-def m_star(rho_p: float, rho_f: float, radius: float) -> float:
-    """``m* = (rho_p + rho_f) pi R^2`` (C_M = 1), per unit length."""
-    return float(M.added_mass_per_length(rho_p, rho_f, radius))
-
-
 def oscillator_vr_vc(mu: float, eta: float, t_c: float, mstar: float) -> float:
     """The seed's [Vr_Vc0] with the measured contact time: ``exp(-lambda t_c/(2 m*))``."""
     if not (math.isfinite(mu) and math.isfinite(t_c) and mu > 0 and t_c >= 0):
         return math.nan
-    lam = float(M.lubrication_coefficient(mu, eta))
-    return float(math.exp(-lam * t_c / (2.0 * mstar)))
+    lam = M.lubrication_coefficient(mu, eta)
+    return -float(M.vr_over_vc(lam, t_c, mstar))
 
 
 def spring_time(k_n: float, mstar: float) -> float:
@@ -460,11 +459,6 @@ def spring_time(k_n: float, mstar: float) -> float:
     if not (math.isfinite(k_n) and k_n > 0):
         return math.nan
     return float(M.contact_time(mstar, k_n))
-
-
-def finite_gap_vc(St, eta, zeta0_over_R: float = 1.0):
-    """``1 - (St_c/St)(1 - sqrt(eta R/zeta0))``, the exact leading-order ODE from zeta0."""
-    return M.vc_over_vt_leading_order(St, eta, zeta0_over_R)
 
 
 # --------------------------------------------------------------------------- figures

@@ -548,7 +548,7 @@ def ode_runner(scene: Any) -> dict[str, Any]:
     """The seed's lubrication/spring ODE (core/ode_model.py, leading-order lubrication) at
     the scene's parameters, ~1 ms: the cheap fidelity of a DNS sweep, with the same result
     keys. V_t is the drag estimate (core/drag.py), not a measured one."""
-    from core import ode_model
+    from theory import ode as ode_model
 
     c, b = scene.contact, scene.body
     v_t = scene.estimated_terminal_velocity

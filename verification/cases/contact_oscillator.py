@@ -51,12 +51,12 @@ import numpy as np
 
 from core.body import BodyState, RigidDisc
 from core.contact import SpringContact
+from theory.seed import lubrication_coefficient, vr_over_vc
 from verification.case import register
 from verification.convergence import ConvergenceTable, fitted_order
 
 SCENE = dict(radius=1e-3, rho_p=8000.0, rho_f=1000.0, youngs_modulus=3e9, alpha=1.0,
              v_c=0.2, eta=0.01)
-LAMBDA_PREFACTOR = 6.0 / math.sqrt(2.0) * math.pi  # seed eq. damp_oscill
 
 PARAMS = {
     "quick": {"n_c": [10, 20, 40, 80, 160], "n_c_default": 40,
@@ -90,7 +90,8 @@ def exact(body: RigidDisc, c_d: float, v_c: float, x0: float) -> dict[str, float
     wd = math.sqrt(k / m - g * g)
     tau = math.pi / wd
     return {"v0": v0, "t_on": t_on, "k": k, "T_H": t_h, "tau": tau,
-            "vr_vc": -math.exp(-g * tau), "dry_time": body.contact.duration(m, body.radius, v_c)}
+            "vr_vc": float(vr_over_vc(c_d, tau, m)),  # [Vr_Vc0]: exact for this linear ODE
+            "dry_time": body.contact.duration(m, body.radius, v_c)}
 
 
 def drive(body: RigidDisc, c_d: float, v0: float, x0: float, dt: float,
@@ -269,7 +270,8 @@ def run(ctx):
     body = make_body()
     m = body.mass
     v_c = SCENE["v_c"]
-    dampers = [(mu, eta, LAMBDA_PREFACTOR * mu * eta**-1.5) for mu, eta in p["dampers"]]
+    # the seed's eq. damp_oscill: lubrication frozen at the cut-off, lambda = mu f(eta)
+    dampers = [(mu, eta, float(lubrication_coefficient(mu, eta))) for mu, eta in p["dampers"]]
     mu_main, eta_main, c_main = dampers[p["main"]]
     n_cs = list(p["n_c"])
 

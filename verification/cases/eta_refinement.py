@@ -39,7 +39,8 @@ import math
 
 import numpy as np
 
-from core import models as M
+from theory import ode as O
+from theory import seed as M
 from verification import rebound_study as RS
 from verification.case import register
 
@@ -149,7 +150,7 @@ def _figure(ctx, etas, est, fits):
     fig, ax = plt.subplots(figsize=(6.0, 4.4))
     x = np.geomspace(etas.min() / 1.5, etas.max() * 1.5, 100)
     ax.plot(x, M.critical_stokes(x), "k-", label="seed: 8/(3 sqrt 2) eta^-1/2")
-    ax.plot(x, M.critical_stokes(x) * (1 - np.sqrt(x)), "k--", lw=0.8,
+    ax.plot(x, [O.critical_stokes_effective(e, 1.0) for e in x], "k--", lw=0.8,
             label="ODE threshold from zeta0 = R")
     lo = np.array([est[e].bracket.lo for e in etas])
     hi = np.array([est[e].bracket.hi for e in etas])

@@ -13,7 +13,7 @@ path and around the body, and cells per radius along x in the lubrication neck.
   preset ``seed-rebound-quick.toml``) on (7.5, 5, 25), (15, 10, 50), (30, 20, 100).
 
 The physical scene is held fixed: the viscosity is computed once, from the tier's base
-scene and the target St (``core/drag.py``), and set as ``fluid.viscosity`` on every level,
+scene and the target St (``theory/drag.py``), and set as ``fluid.viscosity`` on every level,
 so only the grid changes. Runs go through the cached sweep (``verification/sweep.py``).
 
 Reference. Richardson extrapolation and the Grid Convergence Index (Celik et al., J. Fluids

@@ -32,7 +32,8 @@ Sub-cases.
    added mass exceeds the body's mass, ``m_a/m = C_M rho_f/rho_p > 1``; ``C_M = 1`` far from
    walls, and near a plane wall it grows: for potential flow
    ``C_M(d) = 2 sinh^2(a) sum_{n>=1} csch^2(n a) - 1``, ``cosh a = d/R`` (image doublets;
-   ``1 + R^2/(2 d^2)`` far away, ``pi^2/3 - 1 = 2.29`` at contact). So ratios below ~2.3 are
+   ``1 + R^2/(2 d^2)`` far away, ``pi^2/3 - 1 = 2.29`` at contact; ``theory.added_mass``).
+   So ratios below ~2.3 are
    beyond that limit in the last part of the approach. Measured: the effective ``C_M`` of the
    run itself, at the instant of largest compression of the contact (``V = 0``: no
    lubrication force, the hydrodynamic force is the added-mass reaction ``-m_a dV/dt``, with
@@ -42,7 +43,7 @@ Sub-cases.
    takes over): two-step sawtooth amplitude (the signature of an added-mass instability),
    total variation in excess of a monotone force, number of local extrema, the drop factor
    and the force excursion after it (T-HARD-3, for every run that reaches a contact).
-   ``V_t`` is also compared with the drag-balance estimate (core/drag.py) used to set the
+   ``V_t`` is also compared with the drag-balance estimate (theory/drag.py) used to set the
    viscosity; the 10 R fall does not reach the plateau, so that ratio is reported, not
    checked.
 2. Stiff contact ``alpha = 0.1`` (100x stiffer spring, 10x shorter contact): expected stable
@@ -109,6 +110,7 @@ from typing import Any
 
 import numpy as np
 
+from theory.added_mass import wall_added_mass_coefficient
 from verification.case import register
 
 R_TOL_VT = 0.02  # accurate: |V_t - V_t,ref| / |V_t,ref| <= 2 %
@@ -205,16 +207,6 @@ def _event(e) -> dict[str, Any]:
 
 # --- physics helpers -------------------------------------------------------------------------
 
-def added_mass_potential(d_over_r: float) -> float:
-    """Potential-flow added-mass coefficient of a circular cylinder at centre distance
-    ``d`` from a plane wall (motion normal to it; the same along it):
-    ``C_M = 2 sinh^2(a) sum_{n>=1} csch^2(n a) - 1``, ``cosh a = d/R``. Limits 1 (far) and
-    ``pi^2/3 - 1`` (touching)."""
-    a = math.acosh(max(d_over_r, 1.0 + 1e-15))
-    n = np.arange(1, int(40.0 / a) + 2, dtype=float)
-    return float(2.0 * math.sinh(a) ** 2 * np.sum(1.0 / np.sinh(n * a) ** 2) - 1.0)
-
-
 def _arrays(rec: dict[str, Any]) -> dict[str, np.ndarray]:
     return {k: np.asarray(v, dtype=float) for k, v in rec["series"].items()}
 
@@ -298,7 +290,8 @@ def added_mass_at_compression(rec: dict[str, Any]) -> dict[str, float]:
     out["ma_over_m"] = float(ratio)
     out["C_M_wall"] = float(ratio * rec["rho_p"] / rec["rho_f"])
     out["gap_over_R_at_compression"] = float(g / R)
-    out["C_M_potential"] = added_mass_potential(1.0 + g / R)
+    # potential flow at the same gap (motion normal to the wall; an overlap counts as touching)
+    out["C_M_potential"] = float(wall_added_mass_coefficient(max(g / R, 0.0)))
     return out
 
 
@@ -513,11 +506,11 @@ def _eval_refusal(sid, base, spec) -> dict[str, Any]:
 
 
 def _eval_eta_warned(sid, base, rec) -> dict[str, Any]:
-    from core import models
     from core.scene import SceneError
+    from theory import seed
 
     eta = ETA_WARNED["contact.eta"]
-    St_c = float(models.critical_stokes(eta))
+    St_c = float(seed.critical_stokes(eta))
     exp = (f"accepted with a warning (20 cells advised); no rebound since St < St_c = "
            f"{St_c:.3g}; gap open")
     try:
@@ -878,7 +871,8 @@ def _notes(ctx, rows, ratio_rows, osc, recs, tol_machine) -> None:
               if r["am"].get("ma_over_m", 0.0) > 1.0]
     r0 = ratio_rows[0][1]
     y0 = r0["series"]["y"][0] / r0["radius"] if r0.get("series") else math.nan
-    cm_far = added_mass_potential(y0) if math.isfinite(y0) else math.nan
+    cm_far = (float(wall_added_mass_coefficient(max(y0 - 1.0, 0.0))) if math.isfinite(y0)
+              else math.nan)
     cm_wall = max((r["am"].get("C_M_wall", 0.0) for *_, r in ratio_rows), default=math.nan)
     cm_pot = next((r["am"].get("C_M_potential", math.nan) for *_, r in ratio_rows
                    if r["am"].get("C_M_wall") == cm_wall), math.nan)

@@ -23,7 +23,7 @@ Contact. With the contact phase, the ODE (frozen lubrication at ``zeta = eta R``
 ``alpha`` in {1, 4, 7, 10} in the scene: rho_p/rho_f = 8, R = 1 mm, rho_f = 1000 kg/m^3,
 E = 3 GPa (PVC), eta = 0.01, V_t = 0.3 m/s, St varied through ``mu = rho* D V_t/(9 St)``.
 The figure of the seed's model curves (e_RB, e_Iz, e_mC1, e_mC2 with bands, St_c = 75,
-gamma = 2) is drawn from ``core.models``.
+gamma = 2) is drawn from ``theory.seed``.
 """
 
 from __future__ import annotations
@@ -33,8 +33,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from core import models as M
-from core import ode_model as O
+from core.contact import hertz_time, spring_stiffness
+from theory import lubrication as L
+from theory import ode as O
+from theory import seed as M
 from verification.case import register
 
 SCENE = dict(radius=1e-3, rho_p=8000.0, rho_f=1000.0, v_t=0.3, youngs_modulus=3e9)
@@ -90,7 +92,7 @@ def _approach_study(ctx, p):
     # starting gap and force law: V_c/V_t = 1 - St_c,eff/St exactly, St_c,eff from quadrature
     curves, worst_q = {}, 0.0
     for z0 in p["zeta0"]:
-        for lub in O.LUBRICATION_FORMS:
+        for lub in L.LUBRICATION_FORMS:
             v = _vc(St, eta, z0, lub)
             s_eff = O.critical_stokes_effective(eta, z0, lub)
             worst_q = max(worst_q, np.abs(v - np.maximum(1 - s_eff / St, 0)).max())
@@ -119,7 +121,7 @@ def _approach_study(ctx, p):
     cols = ["St/St_c", "St", "1 - St_c/St"] + [f"ODE zeta0={z:g}R" for z in zs] + [
         f"ODE JO zeta0={z:g}R" for z in (zs[0], zs[-1])] + [
         "ODE(R) - closed", "(St_c/St) sqrt(eta)"]
-    tab = {(z, lub): _vc(tab_St, eta, z, lub) for z in zs for lub in O.LUBRICATION_FORMS}
+    tab = {(z, lub): _vc(tab_St, eta, z, lub) for z in zs for lub in L.LUBRICATION_FORMS}
     rows = []
     for i, (so, s) in enumerate(zip(tab_over, tab_St, strict=True)):
         c = float(M.vc_over_vt(s, St_c))
@@ -149,8 +151,8 @@ def _approach_study(ctx, p):
         + "; ".join(f"zeta0 = {z:g}R: St_c,eff/St_c = {s_eff[(z, 'leading')]:.4f} (leading), "
                     f"{s_eff[(z, 'jeffrey-onishi')]:.4f} (Jeffrey-Onishi)" for z in zs)
         + ". The leading-order force underestimates the exact one in the zeta = O(R) region "
-        f"({float(O.jeffrey_onishi_force_coefficient(2.0)):.2f} vs "
-        f"{float(O.leading_order_force_coefficient(1.0)):.2f} mu V at d/a = 2), so with the "
+        f"({float(L.jeffrey_onishi(2.0)):.2f} vs "
+        f"{float(L.leading_order_force_coefficient(1.0)):.2f} mu V at d/a = 2), so with the "
         "exact force the threshold rises above "
         "the seed's St_c, and keeps rising with zeta0 (the 2D Stokes force decays only like "
         "1/ln(zeta/R), which the seed's model assumes balanced by gravity): the seed's choice "
@@ -220,7 +222,7 @@ def _model_curves_figure(ctx):
         f"[{e2[1]:.3f}, {e2[2]:.3f}]. e_mC1/e_mC2 use S_tilde = 2 (the printed pi/(6 sqrt 2) "
         "is pi/(3 sqrt 2 S_tilde) at S_tilde = 2: consistent). The printed tau_Iz is larger "
         "than the one consistent with e_Iz by sqrt(2 rho_p/rho*); the figure draws the "
-        "consistent form (core.models.tau_Iz; the printed one is tau_Iz_printed).")
+        "consistent form (theory.seed.tau_Iz; the printed one is tau_Iz_printed).")
 
 
 # --------------------------------------------------------------------------- figure 9b
@@ -232,9 +234,9 @@ def _e_closed(scene: O.Scene, alpha: float, eta: float) -> float:
     vcvt = float(M.vc_over_vt(St, St_c))
     if vcvt == 0.0:
         return 0.0
-    t_h = M.hertz_time(scene.mass_per_length, scene.youngs_modulus, scene.radius,
+    t_h = hertz_time(scene.mass_per_length, scene.youngs_modulus, scene.radius,
                        vcvt * scene.v_t)
-    tau = M.contact_time(scene.m_star, M.spring_stiffness(scene.mass_per_length, alpha, t_h))
+    tau = M.contact_time(scene.m_star, spring_stiffness(scene.mass_per_length, alpha, t_h))
     return float(M.e_general(St, St_c, M.lubrication_coefficient(scene.mu, eta), tau,
                              scene.m_star))
 

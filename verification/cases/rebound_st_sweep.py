@@ -15,7 +15,7 @@ are St/St_c ratios with the seed's St_c (table ``PARAMS``). Quick tier: the coar
 for smooth curves. Every run goes through ``verification.sweep.run_sweep`` (process pool,
 cached by scene hash and core version: a re-run is cheap).
 
-Reference. The seed's models (``core.models``): [Vc_Vt] ``V_c/V_t = 1 - St_c/St`` with
+Reference. The seed's models (``theory.seed``): [Vc_Vt] ``V_c/V_t = 1 - St_c/St`` with
 [Stc] ``St_c = 8/(3 sqrt 2) eta^(-1/2)`` (18.86 at eta = 0.01, 5.96 at 0.1), and its exact
 finite-start form from ``zeta0 = R``, ``1 - (St_c/St)(1 - sqrt eta)``; [Vr_Vc0] the damped
 oscillator ``-V_r/V_c = exp(-lambda t_c/2 m*)``, ``lambda = (6/sqrt 2) pi mu eta^(-3/2)``,
@@ -52,7 +52,7 @@ tier one rigid point at St ~ 500 is re-run on the seed's grid (``high_st_check``
 whether the quick grid's deviation there is a resolution artefact.
 
 T-REB-4 compares the rigid runs with the seed's approach model plus the wall's
-potential-flow added mass (``core/added_mass.py``: ``C`` from 1 far away to ``pi^2/3 - 1`` at
+potential-flow added mass (``theory/added_mass.py``: ``C`` from 1 far away to ``pi^2/3 - 1`` at
 contact), ``e_AM``, and reports ``max_dev_e_added_mass_rigid`` and the share of the deficit
 below ``e_RB`` that the added mass accounts for. T-REB-5 re-runs the worst ``|e - e_RB|``
 point on the grid study's three grids (the sweep's in the middle) and with the time step
@@ -86,8 +86,9 @@ import math
 
 import numpy as np
 
-from core import added_mass as AM
-from core import models as M
+from theory import added_mass as AM
+from theory import ode as O
+from theory import seed as M
 from verification import rebound_study as RS
 from verification.case import register
 
@@ -359,8 +360,12 @@ def _explain_e_rb(ctx, ok, est, worst, wr):
 def film_loss_lubrication(St: float, eta: float, zeta0: float = FILM_GAP) -> float:
     """Velocity lost (in V_t) from gap ``zeta0 R`` to ``eta R`` under the seed's leading-order
     lubrication force alone: integrating m* dV = -lambda(zeta) dzeta gives
-    ``(8/(3 sqrt 2)) (eta^-1/2 - zeta0^-1/2) / St`` (independent of the velocity)."""
-    return 8.0 / (3.0 * math.sqrt(2.0)) * (eta ** -0.5 - zeta0 ** -0.5) / St
+    ``(8/(3 sqrt 2)) (eta^-1/2 - zeta0^-1/2) / St`` (independent of the velocity): the
+    approach ODE's ``St_c,eff/St`` (``theory.ode.critical_stokes_effective``; from
+    infinity, the seed's ``St_c/St``)."""
+    if math.isinf(zeta0):
+        return float(M.critical_stokes(eta)) / St
+    return O.critical_stokes_effective(eta, zeta0) / St
 
 
 def _approach_split(ctx, ok, est):
@@ -414,14 +419,14 @@ def _approach_split(ctx, ok, est):
 
 
 def _e_am(St: float, eta: float, rho: float) -> float:
-    """e of a rigid contact with the approach of ``core.added_mass`` (the seed's lubrication
+    """e of a rigid contact with the approach of ``theory.added_mass`` (the seed's lubrication
     force from far away, plus the wall's added mass): ``V_c/V_t`` of that model."""
     return AM.approach_vc_over_vt(St, eta, rho)
 
 
 def _added_mass_model(ctx, ok, est, rho):
     """T-REB-4: the rigid runs against e_RB and against the same approach with the wall's
-    potential-flow added mass (``core/added_mass.py``): how much of e_RB's misfit is the
+    potential-flow added mass (``theory/added_mass.py``): how much of e_RB's misfit is the
     inertia of the fluid the closing gap pushes out."""
     rows, devs, devs_rb, devs_vc, shares = [], [], [], [], []
     for r in sorted(ok, key=lambda r: (r.eta, r.alpha, r.St)):
@@ -444,7 +449,7 @@ def _added_mass_model(ctx, ok, est, rho):
     ctx.table("T-REB-4", "Rigid rebounds (alpha <= 1) against the seed's approach model "
               "(quasi-steady lubrication, constant added mass C_M = 1: V_c/V_t = e_RB = 1 - "
               "St_c/St) and the same with the wall's potential-flow added mass C(zeta) (1 far "
-              f"away, pi^2/3 - 1 at contact; density ratio {rho:g}; core/added_mass.py); "
+              f"away, pi^2/3 - 1 at contact; density ratio {rho:g}; theory/added_mass.py); "
               "'share' is the part of the DNS's deficit below the seed's model that the added "
               f"mass accounts for (when that deficit exceeds {SHARE_MIN_DEFICIT:g}); e_RB and e_AM "
               "assume a lossless contact",
@@ -457,8 +462,7 @@ def _added_mass_model(ctx, ok, est, rho):
         ctx.metric("max_dev_vc_added_mass_rigid", max(devs_vc))
         hi = max(shares, key=lambda t: t[1].St)
         ctx.metric("added_mass_share_at_max_st", hi[0])
-        inviscid = {eta: math.sqrt((rho + 1.0) / (rho + float(AM.wall_added_mass_coefficient(
-            eta)))) for eta in est}
+        inviscid = {eta: AM.inviscid_vc_over_vt(eta, rho) for eta in est}
         ctx.note(
             f"T-REB-4 (added mass): with the wall's potential-flow added mass in the seed's "
             f"approach model, |e - e_AM| (alpha <= 1, St >= 2 St_c) is at most {worst:.3g} "
@@ -634,7 +638,7 @@ def _figures(ctx, ok, est, rho):
         ax.plot(x, M.vc_over_vt(x, s.model), "-", color=col,
                 label=f"1 - St_c/St, St_c={s.model:.3g} (seed)")
         xf = RS.st_grid(s.finite_gap_threshold * 0.999, st_hi)
-        ax.plot(xf, RS.finite_gap_vc(xf, eta), "--", color=col, lw=1,
+        ax.plot(xf, M.vc_over_vt_leading_order(xf, eta), "--", color=col, lw=1,
                 label="finite start zeta0 = R")
         ax.plot(*_am_curve(s.model, st_hi, eta, rho), "-.", color=col, lw=1,
                 label="with the wall's added mass")

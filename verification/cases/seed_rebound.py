@@ -10,7 +10,7 @@ resolution: 30 cells per diameter, 20 across ``eta R``, release from 90 R), both
 target Stokes number of 40 (density ratio 8, so ``St = Re``).
 
 Reference. The seed's approach model ``V_c/V_t = 1 - St_c/St``, ``St_c = 8/(3 sqrt 2)
-eta^-1/2 = 18.86`` (and its exact finite-starting-gap form, ``core.models``).
+eta^-1/2 = 18.86`` (and its exact finite-starting-gap form, ``theory.seed``).
 
 Check. The run rebounds (``0 < e < 1``), the minimum gap stays positive (the overlap never
 reaches the wall), ``|V_c/V_t - (1 - St_c/St)| <= 0.1`` at the measured ``St``; the cost
@@ -45,9 +45,9 @@ def run(ctx):
     import matplotlib.pyplot as plt
 
     from core.io import snapshot_png
-    from core.models import critical_stokes, vc_over_vt_leading_order
     from core.scene import load_scene
     from core.simulation import Simulation
+    from theory.seed import critical_stokes, vc_over_vt_leading_order
 
     scene = load_scene(ROOT / ctx.params["scene"])
     sim = Simulation.from_scene(scene)

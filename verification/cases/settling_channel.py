@@ -33,7 +33,7 @@ at k = 0.1, 0.2 and 80 at k = 0.3 (quick tier); the full tier adds a level.
 Reference. Faxen's series for a cylinder centred between two plane walls (VERIFICATION.md;
 accurate to ~1e-4 for k <= 0.3): ``F = mu U lambda(k)``, ``lambda = 4 pi/(ln(1/k) - 0.9157
 + 1.7244 k^2 - 1.7302 k^4 + 2.4056 k^6 - 4.5913 k^8)``, terminal velocity ``U_t = (rho_p -
-rho_f) g pi a^2/(mu lambda)``.
+rho_f) g pi a^2/(mu lambda)`` (``theory.drag``).
 
 Check. ``max_rel_error_vt`` (finest grid of each k) <= 0.02; every run reached the steady
 criterion; the measured ``max_reynolds`` <= 0.1. Reported: per k the Richardson-
@@ -51,10 +51,10 @@ import time
 import numpy as np
 
 from core import numba_threads
+from theory.drag import faxen_lambda
 from verification.case import register
 from verification.convergence import fitted_order, gci
 from verification.ibm_setups import (
-    faxen_lambda,
     settle,
     settling_scene,
     steady_channel_drag,

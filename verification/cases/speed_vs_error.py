@@ -29,12 +29,12 @@ against wall time, log-log, one curve per method or fidelity) for three studies.
 3. Restitution coefficient across fidelities (T-SVE-3, figure ``speed_vs_error_e``). One
    rebound: the seed's scene with ``eta = 0.01``, ``alpha = 1``, target ``St = 40``. The
    viscosity is computed once from the tier's preset and the target St
-   (``core/drag.py``) and then held fixed (``fluid.viscosity``) on every grid, so only the
+   (``theory/drag.py``) and then held fixed (``fluid.viscosity``) on every grid, so only the
    grid changes. Fidelities:
 
-   * closed forms (``core/models.py``): ``e_RB = 1 - St_c/St``; ``e_Iz``; ``e_general`` with
+   * closed forms (``theory/seed.py``): ``e_RB = 1 - St_c/St``; ``e_Iz``; ``e_general`` with
      the contact time measured by the finest DNS;
-   * the lubrication/spring ODE (``core/ode_model.py``): leading-order lubrication (eq. Flub)
+   * the lubrication/spring ODE (``theory/ode.py``): leading-order lubrication (eq. Flub)
      and Jeffrey-Onishi lubrication, both with the lubrication frozen at ``eta R`` during
      contact (the seed's damped oscillator), and Jeffrey-Onishi followed along the contact;
    * DNS (``core.simulation.run_scene`` through the cached sweep ``verification/sweep.py``)
@@ -281,7 +281,8 @@ def _tgv_study(ctx, p):
 # =========================================================================== study 2
 
 def _jo_study(ctx, p):
-    from verification.ibm_setups import jeffrey_onishi, steady_wall_force
+    from theory.lubrication import jeffrey_onishi
+    from verification.ibm_setups import steady_wall_force
 
     box = p["box"]
     ladder = [tuple(x) for x in p["ladder"]]
@@ -387,8 +388,9 @@ def _f(x) -> float:
 
 
 def _e_study(ctx, p):
-    from core import models as M
-    from core import ode_model as O
+    from theory import dimensionless
+    from theory import ode as O
+    from theory import seed as M
     from verification.convergence import gci
     from verification.sweep import run_sweep
 
@@ -396,8 +398,7 @@ def _e_study(ctx, p):
     b, c, fl = base.body, base.contact, base.fluid
     v_t_nominal = float(base.estimated_terminal_velocity)
     R, D = b.radius, b.diameter
-    rho_star = float(M.effective_density(b.density, fl.density))
-    m_star = rho_star * math.pi * R**2
+    m_star = float(dimensionless.added_mass_per_length(b.density, fl.density, R))
     St_c = float(M.critical_stokes(c.eta))
     lam = float(M.lubrication_coefficient(mu, c.eta))
 
@@ -467,7 +468,7 @@ def _e_study(ctx, p):
     v_t_dns = abs(fine["V_t"])
 
     def st_of(v_t):
-        return float(M.stokes_number(b.density, fl.density, D, v_t, mu))
+        return float(dimensionless.stokes_number(b.density, fl.density, D, v_t, mu))
 
     St_nom, St_dns = st_of(v_t_nominal), st_of(v_t_dns)
     tau_dns = fine["t_c"]

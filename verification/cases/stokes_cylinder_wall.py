@@ -26,7 +26,8 @@ it does, see ``settling-channel``).
 
 Reference. Jeffrey & Onishi (Q. J. Mech. Appl. Math. 34, 1981), exact bipolar-coordinate
 solution: ``F/(mu V) = 4 pi/(alpha - tanh alpha)``, ``cosh alpha = d/a``; small gap
-``3 sqrt 2 pi (a/h)^(3/2) [1 + 21/20 h/a + ...]`` (VERIFICATION.md).
+``3 sqrt 2 pi (a/h)^(3/2) [1 + 21/20 h/a + ...]`` (VERIFICATION.md; both in
+``theory.lubrication``).
 
 Check. For d/a in {5, 2, 1.5, 1.1, 1.05, 1.02} on three (quick) or four (full; three for
 d/a <= 1.05, whose fourth-grid GMRES solves take tens of minutes here) grids:
@@ -48,13 +49,10 @@ import time
 import numpy as np
 
 from core import numba_threads
+from theory.lubrication import jeffrey_onishi, jeffrey_onishi_small_gap
 from verification.case import register
 from verification.convergence import fitted_order, pairwise_orders
-from verification.ibm_setups import (
-    jeffrey_onishi,
-    jeffrey_onishi_small_gap,
-    steady_wall_force,
-)
+from verification.ibm_setups import steady_wall_force
 
 GAPS = [5.0, 2.0, 1.5, 1.1, 1.05, 1.02]
 SMALL = (1.05, 1.02)

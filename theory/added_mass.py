@@ -8,7 +8,7 @@ cylinder moving normal to a plane wall grows as the gap closes,
     C(zeta) = 2 sinh^2(alpha) sum_{n >= 1} sinh^-2(n alpha) - 1,   cosh alpha = 1 + zeta/R,
 
 (the dipole at the centre and its images in the wall and in the circle, repeated: Milne-
-Thomson's circle theorem; ``tests/test_added_mass.py`` sums the image series directly), from
+Thomson's circle theorem; ``tests/test_theory_added_mass.py`` sums the image series directly), from
 ``C = 1`` far away (``C - 1 ~ (R/d)^2 / 2``) to ``C = pi^2/3 - 1 = 2.290`` at contact. The
 fluid's kinetic energy ``(1/2) C rho_f pi R^2 V^2`` then rises as the body approaches at a
 given speed, so the body slows even without viscosity: with the lubrication force added,
@@ -16,16 +16,19 @@ given speed, so the body slows even without viscosity: with the lubrication forc
     d/dzeta [ (1/2) (m + m_a(zeta)) V^2 ] = -F_lub = mu f(zeta) |V|       (approach)
 
 (``m = rho_p pi R^2``, ``m_a = C rho_f pi R^2``, the lubrication work per unit descent on
-the right). Dimensionless as in ``core/ode_model.py`` (lengths by R, speeds by V_t, masses
+the right). Dimensionless as in ``theory/ode.py`` (lengths by R, speeds by V_t, masses
 by ``m*`` with ``C_M = 1``): ``E = (1/2) M(h) u^2``, ``M = (rho_p/rho_f + C(h)) /
 (rho_p/rho_f + 1)``, ``dE/dh = c(h) u``, ``c = 2 f/(9 pi St)``. Without lubrication it
 conserves E: ``V_c/V_t = sqrt((rho_p/rho_f + 1)/(rho_p/rho_f + C(eta)))``, 0.947 at the
 seed's density ratio 8 and ``eta = 0.01``; with an infinite density ratio it is the seed's
 model exactly.
 
-This is a model the suite adds to read the DNS against (``rebound-st-sweep``), not one of
-the seed's: superposing the inviscid added mass and the quasi-steady lubrication force is
-the simplest account of the body's inertia near the wall, not an exact one.
+The coefficient is the one reference for every caller: the approach model here, and the
+``hard-cases`` case's potential-flow ``C_M`` at the gap of the largest compression (its
+``d/R`` is ``1 + zeta/R``). The approach model is one the suite adds to read the DNS
+against (``rebound-st-sweep``), not one of the seed's: superposing the inviscid added mass
+and the quasi-steady lubrication force is the simplest account of the body's inertia near
+the wall, not an exact one.
 """
 
 from __future__ import annotations
@@ -35,14 +38,15 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from core import models
-from core.ode_model import _FORCES, LUBRICATION_FORMS, _check_choice
+from theory.lubrication import FORCES, LUBRICATION_FORMS
+from theory.validation import check_choice, checked_array, scalar_or_array
 
 C_CONTACT = math.pi**2 / 3.0 - 1.0  # added-mass coefficient of a cylinder touching the wall
 _K_EXPLICIT = 50  # terms summed explicitly before the Euler-Maclaurin tail
 _H_FAR = 1e12  # "infinity" for the approach start (C - 1 ~ 5e-25, leading-order rest 2e-6/St)
 
-__all__ = ["C_CONTACT", "wall_added_mass_coefficient", "approach_vc_over_vt"]
+__all__ = ["C_CONTACT", "wall_added_mass_coefficient", "approach_vc_over_vt",
+           "inviscid_vc_over_vt"]
 
 
 def _inv_sinh2(x: np.ndarray) -> np.ndarray:
@@ -73,8 +77,16 @@ def wall_added_mass_coefficient(gap_over_radius):
     """Potential-flow added-mass coefficient ``C = m_a/(rho_f pi R^2)`` of a circular cylinder
     moving normal to a plane wall at gap ``zeta`` (``gap_over_radius = zeta/R >= 0``): 1 far
     away, ``pi^2/3 - 1`` at contact. Relative accuracy ~1e-10."""
-    h = models._arr("gap_over_radius", gap_over_radius, low=0.0, low_open=False)
-    return models._out(np.vectorize(_coefficient, otypes=[float])(h))
+    h = checked_array("gap_over_radius", gap_over_radius, low=0.0, low_open=False)
+    return scalar_or_array(np.vectorize(_coefficient, otypes=[float])(h))
+
+
+def inviscid_vc_over_vt(eta: float, density_ratio: float) -> float:
+    """``V_c/V_t = sqrt((rho_p/rho_f + 1)/(rho_p/rho_f + C(eta)))``: the approach without
+    lubrication, which conserves ``(1/2)(m + m_a) V^2`` from far away (``C = 1``) to the
+    cut-off; the limit of :func:`approach_vc_over_vt` as St -> infinity."""
+    rho = density_ratio
+    return math.sqrt((rho + 1.0) / (rho + float(wall_added_mass_coefficient(eta))))
 
 
 def approach_vc_over_vt(St: float, eta: float, density_ratio: float, *,
@@ -85,17 +97,17 @@ def approach_vc_over_vt(St: float, eta: float, density_ratio: float, *,
     (default: far away, where the seed's closed form starts too). ``St = rho* D V_t/(9 mu)``
     with ``rho* = rho_p + rho_f``; ``density_ratio = rho_p/rho_f``. 0 when the body stops
     before the cut-off ``eta R``."""
-    St = float(models._arr("St", St, low=0.0))
-    eta = float(models._arr("eta", eta, low=0.0))
-    rho = float(models._arr("density_ratio", density_ratio, low=0.0))
-    _check_choice("lubrication", lubrication, LUBRICATION_FORMS)
-    z0 = float(zeta0) if zeta0 == math.inf else float(models._arr("zeta0", zeta0, low=eta))
+    St = float(checked_array("St", St, low=0.0))
+    eta = float(checked_array("eta", eta, low=0.0))
+    rho = float(checked_array("density_ratio", density_ratio, low=0.0))
+    check_choice("lubrication", lubrication, LUBRICATION_FORMS)
+    z0 = float(zeta0) if zeta0 == math.inf else float(checked_array("zeta0", zeta0, low=eta))
     if math.isinf(z0):
         if lubrication != "leading":
             raise ValueError("zeta0 must be finite with lubrication='jeffrey-onishi' (the 2D "
                              "Stokes drag integrated from infinity diverges)")
         z0 = _H_FAR
-    f = _FORCES[lubrication][0]
+    f = FORCES[lubrication][0]
     scale = 2.0 / (9.0 * math.pi * St)
 
     def mass(h: float) -> float:

@@ -1,4 +1,4 @@
-"""Identities of the seed's closed-form rebound models (core.models)."""
+"""Identities of the seed's closed-form rebound models (theory.seed)."""
 
 import math
 
@@ -8,7 +8,8 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from core import models as M
+from theory import dimensionless
+from theory import seed as M
 
 finite = dict(allow_nan=False, allow_infinity=False)
 etas = st.floats(1e-6, 0.5, **finite)
@@ -111,9 +112,9 @@ def test_e_mC_prefactor_symbolic():
 def test_e_mC_equals_e_general_for_disc(rho_p, ratio, R, v_t, mu, eta, tc, gamma):
     rho_f = rho_p / ratio
     D = 2 * R
-    St = M.stokes_number(rho_p, rho_f, D, v_t, mu)
+    St = dimensionless.stokes_number(rho_p, rho_f, D, v_t, mu)
     St_c = M.critical_stokes(eta, gamma)
-    m_star = M.added_mass_per_length(rho_p, rho_f, R)
+    m_star = dimensionless.added_mass_per_length(rho_p, rho_f, R)
     e_g = M.e_general(St, St_c, M.lubrication_coefficient(mu, eta), tc * D / v_t, m_star)
     e_m = M.e_mC(St, St_c, tc, gamma=gamma, S_tilde=math.pi / 4)
     assert e_m == pytest.approx(e_g, rel=1e-11, abs=1e-300)
@@ -146,9 +147,9 @@ def test_e_Iz_and_tau_Iz_from_force_balance(St_over, eta, rho_p, ratio):
     rho_f, R, v_t = rho_p / ratio, 1e-3, 0.3
     St_c = M.critical_stokes(eta)
     St = St_over * St_c
-    rho_s = M.effective_density(rho_p, rho_f)
+    rho_s = dimensionless.effective_density(rho_p, rho_f)
     mu = rho_s * 2 * R * v_t / (9 * St)
-    m_star = M.added_mass_per_length(rho_p, rho_f, R)
+    m_star = dimensionless.added_mass_per_length(rho_p, rho_f, R)
     lam = M.lubrication_coefficient(mu, eta)
     k_n = lam * v_t * M.vc_over_vt(St, St_c) / (eta * R)
     tau = M.contact_time(m_star, k_n)
@@ -175,32 +176,7 @@ def test_leading_order_finite_gap(St, eta):
     assert far == pytest.approx(closed, abs=1e-6 * math.sqrt(eta) + 1e-13)
 
 
-# ------------------------------------------------------------------ groups, stiffness
-
-def test_dimensionless_groups():
-    rho_p, rho_f, D, v, mu = 8000.0, 1000.0, 2e-3, 0.3, 1e-3
-    St = M.stokes_number(rho_p, rho_f, D, v, mu)
-    Re = M.reynolds_number(rho_f, D, v, mu)
-    assert St == pytest.approx(9000 * 2e-3 * 0.3 / 9e-3, rel=1e-14)
-    assert Re == pytest.approx(600.0, rel=1e-14)
-    # eq. St: St = (1/9)(1 + C_M rho_f/rho_p)(rho_p/rho_f) Re; equal to Re at ratio 8, C_M = 1
-    assert St == pytest.approx((1 + rho_f / rho_p) * (rho_p / rho_f) * Re / 9, rel=1e-14)
-    assert St == pytest.approx(Re, rel=1e-14)
-    assert M.stokes_number(rho_p, rho_f, D, v, mu, C_M=0.0) == pytest.approx(8 / 9 * Re)
-
-
-def test_hertz_time_and_stiffness():
-    R, E, rho_p, alpha = 1e-3, 3e9, 8000.0, 4.0
-    m = rho_p * math.pi * R**2
-    t_h = M.hertz_time(m, E, R, 0.3)
-    assert t_h == pytest.approx(((m / E) ** 2 * R / 0.6) ** 0.2, rel=1e-14)
-    assert M.hertz_time(m, E, R, -0.3) == t_h  # a signed (downward) V_c is accepted
-    assert M.hertz_time(m, E, R, 0.3 * 32) == pytest.approx(t_h / 2, rel=1e-13)  # V_c^(-1/5)
-    k = M.spring_stiffness(m, alpha, t_h)
-    assert M.contact_time(m, k) == pytest.approx(alpha * t_h, rel=1e-14)  # dry contact time
-    with pytest.raises(ValueError, match="v_c"):
-        M.hertz_time(m, E, R, 0.0)
-
+# ------------------------------------------------------------------ broadcasting
 
 def test_broadcasting():
     St = np.linspace(1, 100, 7)[:, None]
@@ -217,7 +193,7 @@ def test_bad_viscosity(mu):
     with pytest.raises(ValueError, match=r"mu must be finite and in \(0, inf\)"):
         M.lubrication_coefficient(mu, 0.01)
     with pytest.raises(ValueError, match="mu"):
-        M.stokes_number(8000, 1000, 2e-3, 0.3, mu)
+        dimensionless.stokes_number(8000, 1000, 2e-3, 0.3, mu)
 
 
 @given(eta=st.one_of(st.floats(max_value=0.0, allow_nan=False), st.just(float("nan")),
@@ -250,4 +226,4 @@ def test_bad_misc():
     with pytest.raises(ValueError, match="zeta0_over_R"):
         M.vc_over_vt_leading_order(100.0, 0.1, 0.05)
     with pytest.raises(ValueError, match="rho_f"):
-        M.effective_density(1000.0, -1.0)
+        dimensionless.effective_density(1000.0, -1.0)

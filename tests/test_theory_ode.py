@@ -1,4 +1,4 @@
-"""The lubrication/spring ODE model (core.ode_model) against its exact limits."""
+"""The lubrication/spring ODE model (theory.ode) against its exact limits."""
 
 import math
 
@@ -7,47 +7,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from core import models as M
-from core import ode_model as O
+from core.contact import hertz_time, spring_stiffness
+from theory import lubrication as L
+from theory import ode as O
+from theory import seed as M
 
 finite = dict(allow_nan=False, allow_infinity=False)
 # rtol = 1e-10 in solve_ivp; the approach is a quadrature of a smooth integrand, so the
 # accumulated error in V_c/V_t stays within a few 1e-10: we assert 1e-8.
 TOL_ODE = 1e-8
-
-
-# ------------------------------------------------------------------ forces
-
-@pytest.mark.parametrize("d_over_a, ref, leading", [
-    (1.01, "13468.66", "13328.65"), (1.1, "465.931", "421.489"), (1.5, "57.8915", "37.699"),
-    (2.0, "27.8675", "13.329"), (5.0, "9.57339", "1.666")])
-def test_jeffrey_onishi_table(d_over_a, ref, leading):
-    """VERIFICATION.md's table of F_perp/(mu V), to half a unit of the last printed digit."""
-
-    def half_unit(text):
-        return 0.5 * 10.0 ** -len(text.split(".")[1])
-
-    assert O.jeffrey_onishi_force_coefficient(d_over_a) == pytest.approx(
-        float(ref), abs=half_unit(ref))
-    assert O.leading_order_force_coefficient(d_over_a - 1.0) == pytest.approx(
-        float(leading), abs=half_unit(leading))
-
-
-@pytest.mark.parametrize("h", [1e-4, 1e-3, 1e-2])
-def test_jeffrey_onishi_small_gap_series(h):
-    """F = 3 sqrt(2) pi mu V (a/h)^(3/2) [1 + (21/20) h/a + (249/5600)(h/a)^2 + O(h^3)]."""
-    series = 3 * math.sqrt(2) * math.pi * h**-1.5 * (1 + 21 / 20 * h + 249 / 5600 * h**2)
-    rel = O.jeffrey_onishi_force_coefficient(1.0 + h) / series - 1.0
-    assert abs(rel) < 0.1 * h**3 + 1e-12
-
-
-def test_jeffrey_onishi_derivative():
-    for h in (1e-4, 5e-3, 0.3, 4.0):
-        dh = 1e-4 * h  # central difference: truncation ~1e-8, round-off ~1e-8
-        fd = (O._f_jo(h + dh) - O._f_jo(h - dh)) / (2 * dh)
-        assert O._df_jo(h) == pytest.approx(fd, rel=1e-7)
-        fd = (O._f_leading(h + dh) - O._f_leading(h - dh)) / (2 * dh)
-        assert O._df_leading(h) == pytest.approx(fd, rel=1e-7)
 
 
 # ------------------------------------------------------------------ approach (no contact)
@@ -135,7 +103,7 @@ def test_damped_oscillator_reproduced(St_over, T, dashpot):
     p = O.ReboundProblem(St=St, eta=eta, contact_time=T, dashpot=dashpot)
     r = O.solve(p)
     assert r.rebounded
-    c = 2 * O.leading_order_force_coefficient(eta) / (9 * math.pi * St) + dashpot
+    c = 2 * L.leading_order_force_coefficient(eta) / (9 * math.pi * St) + dashpot
     ratio, tau = _oscillator(r.Vc_over_Vt, c, math.pi / (2 * T))
     assert r.Vr_over_Vc == pytest.approx(ratio, rel=1e-6)
     assert r.tc_VtD == pytest.approx(tau / 2, rel=1e-6)  # tau in R/V_t, tc in D/V_t
@@ -163,7 +131,7 @@ def test_rigid_limit():
     eta = 0.01
     St = 2 * M.critical_stokes(eta)
     exact = M.vc_over_vt_leading_order(St, eta)
-    c = 2 * O.leading_order_force_coefficient(eta) / (9 * math.pi * St)  # ~ 25
+    c = 2 * L.leading_order_force_coefficient(eta) / (9 * math.pi * St)  # ~ 25
     for T in (1e-3, 1e-5, 1e-7):
         w = math.pi / (2 * T)
         loss = 1 - O.solve(O.ReboundProblem(St=St, eta=eta, contact_time=T)).e / exact
@@ -176,7 +144,7 @@ def test_rigid_limit():
 def test_overdamped_contact_no_rebound():
     eta = 0.01
     St = 1.05 * M.critical_stokes(eta)
-    c = 2 * O.leading_order_force_coefficient(eta) / (9 * math.pi * St)
+    c = 2 * L.leading_order_force_coefficient(eta) / (9 * math.pi * St)
     T_crit = math.pi / c  # omega = c/2 is critical damping
     for contact in ("ode", "analytic"):
         r = O.solve(O.ReboundProblem(St=St, eta=eta, contact_time=1.01 * T_crit),
@@ -190,7 +158,7 @@ def test_overdamped_contact_no_rebound():
         r.Vc_over_Vt * math.exp(-c / 2 * math.pi / math.sqrt(w * w - c * c / 4)), rel=1e-6)
 
 
-@pytest.mark.parametrize("lub", O.LUBRICATION_FORMS)
+@pytest.mark.parametrize("lub", L.LUBRICATION_FORMS)
 def test_lubrication_along_motion(lub):
     """Inside the contact zeta < eta R, so lubrication along the motion dissipates more
     than frozen at eta R; for short contacts (small overlap) the two agree."""
@@ -217,7 +185,7 @@ def test_dashpot_dry_restitution():
 
 @settings(max_examples=30, deadline=None)
 @given(St_over=st.floats(0.5, 200, **finite), eta=st.floats(1e-4, 0.2, **finite),
-       T=st.floats(1e-4, 0.1, **finite), lub=st.sampled_from(O.LUBRICATION_FORMS),
+       T=st.floats(1e-4, 0.1, **finite), lub=st.sampled_from(L.LUBRICATION_FORMS),
        along=st.booleans())
 def test_ode_e_bounds(St_over, eta, T, lub, along):
     p = O.ReboundProblem(St=St_over * M.critical_stokes(eta), eta=eta, contact_time=T,
@@ -237,8 +205,8 @@ def test_scene_hertz_rule():
     assert sc.St == pytest.approx(9000 * 2e-3 * 0.3 / (9 * 2e-2), rel=1e-14)
     assert sc.Re == pytest.approx(sc.St, rel=1e-14)  # density ratio 8, C_M = 1
     r = O.solve(sc)
-    t_h = M.hertz_time(sc.mass_per_length, 3e9, sc.radius, r.V_c)
-    k_n = M.spring_stiffness(sc.mass_per_length, 4.0, t_h)
+    t_h = hertz_time(sc.mass_per_length, 3e9, sc.radius, r.V_c)
+    k_n = spring_stiffness(sc.mass_per_length, 4.0, t_h)
     tau0 = M.contact_time(sc.m_star, k_n)
     assert r.spring_time_VtD == pytest.approx(tau0 * sc.v_t / sc.diameter, rel=1e-12)
     same = O.solve(O.Scene(mu=2e-2, radius=1e-3, rho_p=8000.0, rho_f=1000.0, v_t=0.3,
@@ -290,4 +258,4 @@ def test_bad_choices():
         O.solve(O.ReboundProblem(St=100.0, eta=0.01, contact_time=0.01,
                                  contact_lubrication="along"), contact="analytic")
     with pytest.raises(ValueError, match="d_over_a"):
-        O.jeffrey_onishi_force_coefficient(0.9)
+        L.jeffrey_onishi(0.9)

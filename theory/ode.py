@@ -8,7 +8,8 @@ the wall). The body starts at the terminal velocity ``V = -V_t`` from ``zeta0`` 
 the seed's "V ~ V_t at zeta ~ R"); gravity and the unbounded drag are taken as balanced
 (the seed's assumption below eq. motion), so only the wall-induced force acts.
 
-Lubrication force per unit length, ``F_lub = -mu f(zeta/R) V``:
+Lubrication force per unit length, ``F_lub = -mu f(zeta/R) V`` (``f`` from
+:mod:`theory.lubrication`):
 
 * ``"leading"``: eq. Flub, ``f = (6/sqrt 2) pi (R/zeta)^(3/2)`` (thin-gap limit);
 * ``"jeffrey-onishi"``: the exact Stokes force on a cylinder moving normal to a wall
@@ -20,7 +21,9 @@ optional dashpot ``-c_d V``, and lubrication either frozen at ``zeta = eta R`` (
 damped oscillator [damp_oscill], ``"frozen"``) or evaluated along the motion (``"along"``).
 The stiffness is given directly or from the seed's rule [kn], [Tc]
 ``k_n = (m/L) pi^2/(alpha T_H)^2``, ``T_H = [((m/L)/E)^2 R/(2 V_c)]^(1/5)`` with ``V_c``
-the speed at contact onset, so ``tau0 = pi sqrt(m*/k_n)`` scales as ``V_c^(-1/5)``.
+the speed at contact onset, so ``tau0 = pi sqrt(m*/k_n)`` scales as ``V_c^(-1/5)``: the
+functions of the solver's contact model (:mod:`core.contact`), so the ODE's spring is the
+DNS's.
 
 Nondimensionalization (used inside, and for the dimensionless API): lengths by R,
 velocities by V_t, times by R/V_t, forces per length by m* V_t^2/R. The lubrication
@@ -40,7 +43,7 @@ Phases and how they are solved (:func:`solve`):
    With the leading-order force the exact result is
    ``V_c/V_t = 1 - (St_c/St)(1 - sqrt(eta R/zeta0))``, ``St_c = 8/(3 sqrt 2) eta^(-1/2)``:
    the seed's ``1 - St_c/St`` is its ``zeta0 -> infinity`` limit and at ``zeta0 = R`` it
-   drops ``(St_c/St) sqrt(eta)`` (see :func:`core.models.vc_over_vt_leading_order`).
+   drops ``(St_c/St) sqrt(eta)`` (see :func:`theory.seed.vc_over_vt_leading_order`).
    For any force of this form, ``V_c/V_t = 1 - St_c,eff/St`` with
    ``St_c,eff = (2/(9 pi)) int_eta^(zeta0/R) f`` (:func:`critical_stokes_effective`).
 2. Contact, from ``delta = 0`` at ``V_c`` to the event ``delta = 0`` rising (contact end,
@@ -56,73 +59,26 @@ Phases and how they are solved (:func:`solve`):
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.integrate import quad, solve_ivp
 
-from core import models
+from core.contact import hertz_time, spring_stiffness
+from theory import dimensionless, seed
+from theory.lubrication import FORCES, LUBRICATION_FORMS
+from theory.validation import check_choice, checked_array
 
-LUBRICATION_FORMS = ("leading", "jeffrey-onishi")
 CONTACT_LUBRICATION = ("frozen", "along")
-_SQ2 = math.sqrt(2.0)
 _V_STOP = 1e-9  # |V|/V_t below which the time-domain approach counts as stopped
 
 __all__ = [
-    "LUBRICATION_FORMS", "CONTACT_LUBRICATION", "leading_order_force_coefficient",
-    "jeffrey_onishi_force_coefficient", "critical_stokes_effective", "ReboundProblem",
-    "Scene", "ReboundResult", "solve", "e_of_st", "dashpot_for_dry_restitution",
+    "CONTACT_LUBRICATION", "critical_stokes_effective", "ReboundProblem", "Scene",
+    "ReboundResult", "solve", "e_of_st", "dashpot_for_dry_restitution",
 ]
 
 
-# --------------------------------------------------------------------------- forces
-
-def _f_leading(h: float) -> float:
-    return 3.0 * _SQ2 * math.pi * h**-1.5
-
-
-def _df_leading(h: float) -> float:
-    return -4.5 * _SQ2 * math.pi * h**-2.5
-
-
-def _alpha_minus_tanh(a: float) -> float:
-    if a < 1e-2:  # series: the difference cancels to alpha^3/3
-        a2 = a * a
-        return a * a2 * (1.0 / 3.0 - a2 * (2.0 / 15.0 - a2 * 17.0 / 315.0))
-    return a - math.tanh(a)
-
-
-def _f_jo(h: float) -> float:
-    s = math.sqrt(h * (2.0 + h))  # sinh(alpha)
-    a = math.log1p(h + s)  # acosh(1 + h) without cancellation
-    return 4.0 * math.pi / _alpha_minus_tanh(a)
-
-
-def _df_jo(h: float) -> float:
-    s = math.sqrt(h * (2.0 + h))
-    a = math.log1p(h + s)
-    g = _alpha_minus_tanh(a)
-    t = math.tanh(a)
-    return -4.0 * math.pi * t * t / (g * g * s)
-
-
-_FORCES = {"leading": (_f_leading, _df_leading), "jeffrey-onishi": (_f_jo, _df_jo)}
-
-
-def leading_order_force_coefficient(gap_over_radius):
-    """Eq. Flub: ``F/(mu V) = (6/sqrt 2) pi (R/zeta)^(3/2)`` (magnitude, per unit length)."""
-    h = models._arr("gap_over_radius", gap_over_radius, low=0.0)
-    return models._out(3.0 * _SQ2 * np.pi * h**-1.5)
-
-
-def jeffrey_onishi_force_coefficient(d_over_a):
-    """Jeffrey & Onishi (1981): ``F/(mu V) = 4 pi/(alpha - tanh alpha)``, ``cosh alpha =
-    d/a`` (centre-to-wall distance over radius, ``> 1``). Exact Stokes force per unit length
-    on a cylinder moving toward a plane wall."""
-    d = models._arr("d_over_a", d_over_a, low=1.0)
-    return models._out(np.vectorize(_f_jo, otypes=[float])(d - 1.0))
-
+# --------------------------------------------------------------------------- approach
 
 def critical_stokes_effective(eta, zeta0=1.0, lubrication="leading"):
     """``St_c,eff = (2/(9 pi)) int_eta^zeta0 f(h) dh``: the approach ODE gives exactly
@@ -130,25 +86,21 @@ def critical_stokes_effective(eta, zeta0=1.0, lubrication="leading"):
     ``"leading"``: ``(8/(3 sqrt 2)) (eta^(-1/2) - zeta0^(-1/2))``; quadrature (in ``ln h``)
     for ``"jeffrey-onishi"``, which grows without bound as ``zeta0 -> infinity``
     (``f ~ 4 pi/ln(2 zeta/R)``: the 2D Stokes drag is not a wall effect)."""
-    eta = float(models._arr("eta", eta, low=0.0))
-    zeta0 = float(models._arr("zeta0", zeta0, low=eta))
-    _check_choice("lubrication", lubrication, LUBRICATION_FORMS)
+    eta = float(checked_array("eta", eta, low=0.0))
+    zeta0 = float(checked_array("zeta0", zeta0, low=eta))
+    check_choice("lubrication", lubrication, LUBRICATION_FORMS)
     if lubrication == "leading":
-        return models.GAMMA_DISC * (eta**-0.5 - zeta0**-0.5)
-    val, _ = quad(lambda s: _f_jo(math.exp(s)) * math.exp(s), math.log(eta), math.log(zeta0),
+        return seed.GAMMA_DISC * (eta**-0.5 - zeta0**-0.5)
+    f_jo = FORCES["jeffrey-onishi"][0]
+    val, _ = quad(lambda s: f_jo(math.exp(s)) * math.exp(s), math.log(eta), math.log(zeta0),
                   epsabs=0.0, epsrel=1e-12, limit=200)
     return 2.0 * val / (9.0 * math.pi)
 
 
 # --------------------------------------------------------------------------- inputs
 
-def _check_choice(name: str, value: str, allowed: Sequence[str]) -> None:
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
-
-
 def _pos(name: str, x, *, allow_zero: bool = False) -> float:
-    return float(models._arr(name, x, low=0.0, low_open=not allow_zero))
+    return float(checked_array(name, x, low=0.0, low_open=not allow_zero))
 
 
 @dataclass(frozen=True)
@@ -185,10 +137,10 @@ class ReboundProblem:
                              f" <= eta={eta!r}")
         if self.contact_time is not None:
             _pos("contact_time", self.contact_time)
-        models._arr("contact_time_exponent", self.contact_time_exponent)
+        checked_array("contact_time_exponent", self.contact_time_exponent)
         _pos("dashpot", self.dashpot, allow_zero=True)
-        _check_choice("lubrication", self.lubrication, LUBRICATION_FORMS)
-        _check_choice("contact_lubrication", self.contact_lubrication, CONTACT_LUBRICATION)
+        check_choice("lubrication", self.lubrication, LUBRICATION_FORMS)
+        check_choice("contact_lubrication", self.contact_lubrication, CONTACT_LUBRICATION)
 
 
 @dataclass(frozen=True)
@@ -235,11 +187,12 @@ class Scene:
 
     @property
     def rho_star(self) -> float:
-        return float(models.effective_density(self.rho_p, self.rho_f, self.C_M))
+        return float(dimensionless.effective_density(self.rho_p, self.rho_f, self.C_M))
 
     @property
     def m_star(self) -> float:
-        return self.rho_star * math.pi * self.radius**2
+        return float(dimensionless.added_mass_per_length(self.rho_p, self.rho_f, self.radius,
+                                                         self.C_M))
 
     @property
     def mass_per_length(self) -> float:
@@ -247,12 +200,13 @@ class Scene:
 
     @property
     def St(self) -> float:
-        return float(models.stokes_number(self.rho_p, self.rho_f, self.diameter, self.v_t,
-                                          self.mu, self.C_M))
+        return float(dimensionless.stokes_number(self.rho_p, self.rho_f, self.diameter,
+                                                 self.v_t, self.mu, self.C_M))
 
     @property
     def Re(self) -> float:
-        return float(models.reynolds_number(self.rho_f, self.diameter, self.v_t, self.mu))
+        return float(dimensionless.reynolds_number(self.rho_f, self.diameter, self.v_t,
+                                                   self.mu))
 
     def with_stokes(self, St: float) -> Scene:
         """The same scene with the viscosity set so that its Stokes number is ``St``."""
@@ -263,12 +217,12 @@ class Scene:
         T = None
         p = 0.0
         if self.k_n is not None:
-            T = float(models.contact_time(self.m_star, self.k_n)) * self.v_t / self.diameter
+            T = float(seed.contact_time(self.m_star, self.k_n)) * self.v_t / self.diameter
         elif self.alpha is not None:
             m = self.mass_per_length
-            t_h = models.hertz_time(m, self.youngs_modulus, self.radius, self.v_t)
-            k_ref = models.spring_stiffness(m, self.alpha, t_h)
-            T = float(models.contact_time(self.m_star, k_ref)) * self.v_t / self.diameter
+            t_h = hertz_time(m, self.youngs_modulus, self.radius, self.v_t)
+            k_ref = spring_stiffness(m, self.alpha, t_h)
+            T = float(seed.contact_time(self.m_star, k_ref)) * self.v_t / self.diameter
             p = -0.2  # T_H ~ V_c^(-1/5), tau0 ~ T_H
         z0 = self.radius if self.zeta0 is None else _pos("zeta0", self.zeta0)
         return ReboundProblem(
@@ -283,7 +237,7 @@ def dashpot_for_dry_restitution(e_dry: float, contact_time: float) -> float:
     """Dimensionless dashpot ``c_d R/(m* V_t)`` giving the dry restitution ``e_dry`` to a
     spring of undamped contact time ``contact_time = tau0 V_t/D`` (no fluid):
     ``e_dry = exp(-zeta_d pi/sqrt(1 - zeta_d^2))``, ``c = 2 zeta_d omega``."""
-    e_dry = float(models._arr("e_dry", e_dry, low=0.0, high=1.0))
+    e_dry = float(checked_array("e_dry", e_dry, low=0.0, high=1.0))
     omega = math.pi / (2.0 * _pos("contact_time", contact_time))
     ln = -math.log(e_dry)
     return 2.0 * omega * ln / math.sqrt(math.pi**2 + ln**2)
@@ -340,7 +294,7 @@ class ReboundResult:
 
 def _coef(problem: ReboundProblem):
     """Dimensionless lubrication coefficient c(h) and dc/dh, ``c = 2 f/(9 pi St)``."""
-    f, df = _FORCES[problem.lubrication]
+    f, df = FORCES[problem.lubrication]
     k = 2.0 / (9.0 * math.pi * problem.St)
     return (lambda h: k * f(h)), (lambda h: k * df(h))
 
@@ -475,8 +429,8 @@ def solve(problem: ReboundProblem | Scene, *, approach: str = "zeta", contact: s
     if isinstance(problem, Scene):
         scales = {"diameter": problem.diameter, "v_t": problem.v_t}
         problem = problem.problem()
-    _check_choice("approach", approach, ("zeta", "time"))
-    _check_choice("contact", contact, ("ode", "analytic"))
+    check_choice("approach", approach, ("zeta", "time"))
+    check_choice("contact", contact, ("ode", "analytic"))
     rtol = _pos("rtol", rtol)
     atol = _pos("atol", atol)
     if contact == "analytic" and problem.contact_lubrication != "frozen":
@@ -520,7 +474,7 @@ def e_of_st(St, template: ReboundProblem | Scene, **solve_kw) -> np.ndarray:
     """``e`` over an array of Stokes numbers: ``template`` with St replaced (for a
     :class:`Scene`, through the viscosity, everything else fixed). Extra keywords go to
     :func:`solve`."""
-    St = models._arr("St", St, low=0.0)
+    St = checked_array("St", St, low=0.0)
     out = np.empty(St.shape)
     for i, s in np.ndenumerate(St):
         p = template.with_stokes(s) if isinstance(template, Scene) else replace(template, St=s)

@@ -1,4 +1,4 @@
-"""The wall's added mass and the approach model with it (core.added_mass) against an
+"""The wall's added mass and the approach model with it (theory.added_mass) against an
 independent image series, its limits, and a time-domain integration of the same physics."""
 
 import math
@@ -9,10 +9,10 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from core import added_mass as A
-from core import models as M
-from core.ode_model import jeffrey_onishi_force_coefficient as JO
-from core.ode_model import leading_order_force_coefficient as lead
+from theory import added_mass as A
+from theory import seed as M
+from theory.lubrication import jeffrey_onishi as JO
+from theory.lubrication import leading_order_force_coefficient as lead
 
 finite = dict(allow_nan=False, allow_infinity=False)
 
@@ -77,6 +77,7 @@ def test_inviscid_limit_conserves_energy(eta, rho):
     """No viscosity: (1/2)(m + m_a) V^2 is conserved, V_c/V_t = sqrt((rho+1)/(rho+C(eta)))."""
     ref = math.sqrt((rho + 1.0) / (rho + float(A.wall_added_mass_coefficient(eta))))
     assert A.approach_vc_over_vt(1e15, eta, rho) == pytest.approx(ref, rel=1e-9)
+    assert A.inviscid_vc_over_vt(eta, rho) == ref
 
 
 @settings(max_examples=20, deadline=None)

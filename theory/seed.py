@@ -17,16 +17,19 @@ Equations (seed labels in brackets):
   "Calculation of the collision-to-terminal velocity ratio"), ``gamma = 2`` in the seed's
   discussion of its experiments.
 * [Vc_Vt] ``V_c/V_t = 1 - St_c/St`` (zero below ``St_c``: the body stops before contact).
-* [damp_oscill] ``lambda = (6/sqrt 2) pi mu eta^(-3/2)``; contact time of the undamped
-  spring ``tau = pi sqrt(m*/k_n)``; [Vr_Vc0] ``V_r/V_c = -exp(-lambda tau / (2 m*))``.
+* [damp_oscill] ``lambda = (6/sqrt 2) pi mu eta^(-3/2)``, eq. Flub's coefficient at the
+  cut-off (``mu f(eta)`` with :func:`theory.lubrication.leading_order_force_coefficient`);
+  contact time of the undamped spring ``tau = pi sqrt(m*/k_n)``; [Vr_Vc0]
+  ``V_r/V_c = -exp(-lambda tau / (2 m*))``.
 * [e_general] ``e = (1 - St_c/St) exp(-lambda tau / (2 m*))``; [e_RB] ``e_RB = 1 - St_c/St``.
 * [e_Iz], [tc_Iz] the Izard et al. balance ``lambda |V_c| = k_n eta R``.
 * [modelrestitution] ``e_mC`` with the shape factor ``S_tilde = S_obj/D^2``;
   [e_model1], [e_model2] ``e_mC1``, ``e_mC2`` with the seed's contact-time fits.
-* [St], [Re] ``St = rho* D V_t/(9 mu)``, ``Re = rho_f D V_t/mu``, ``rho* = rho_p + C_M rho_f``.
-* [Tc], [kn] ``T_H = [((m/L)/E)^2 R/(2 V_c)]^(1/5)``, ``k_n = (m/L) pi^2/(alpha T_H)^2``.
 
-Algebra checked with sympy (``tests/test_models.py`` repeats the checks):
+Elsewhere: [St], [Re], ``rho*`` and ``m*`` in :mod:`theory.dimensionless`; the stiffness rule
+[Tc], [kn] (``T_H``, ``k_n``) in :mod:`core.contact`, which the solver's contact uses.
+
+Algebra checked with sympy (``tests/test_theory_seed.py`` repeats the checks):
 
 * ``12 pi (1/(2 eps))^(3/2) = (6/sqrt 2) pi eps^(-3/2)``: the appendix's exponent is
   ``(1/(2 eps))^(3/2)``, not ``(eps/2)^(3/2)``, and it matches eq. Flub and the leading
@@ -53,6 +56,9 @@ import math
 
 import numpy as np
 
+from theory.lubrication import leading_order_force_coefficient
+from theory.validation import checked_array, scalar_or_array
+
 GAMMA_DISC = 8.0 / (3.0 * math.sqrt(2.0))  # St_c prefactor of the disc (appendix Vc_Vt)
 GAMMA_SEED_EXPERIMENTS = 2.0  # the seed's choice for its tailed cylinder
 S_TILDE_DISC = math.pi / 4.0  # S_obj / D^2 of a disc
@@ -68,87 +74,24 @@ __all__ = [
     "ST_C_SEED_EXPERIMENTS", "critical_stokes", "eta_from_critical_stokes", "vc_over_vt",
     "vc_over_vt_leading_order", "lubrication_coefficient", "contact_time", "vr_over_vc",
     "e_general", "e_RB", "e_Iz", "tau_Iz", "tau_Iz_printed", "e_mC", "tc_mC1", "tc_mC2",
-    "e_mC1", "e_mC2", "effective_density", "added_mass_per_length", "stokes_number",
-    "reynolds_number", "hertz_time", "spring_stiffness", "damping_exponent",
+    "e_mC1", "e_mC2", "damping_exponent",
 ]
-
-
-# --------------------------------------------------------------------------- validation
-
-def _arr(name: str, x, *, low: float | None = None, low_open: bool = True,
-         high: float | None = None, high_open: bool = False) -> np.ndarray:
-    """``x`` as a float array, or ``ValueError`` naming ``name`` and the allowed range."""
-    try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a real number or array of real numbers") from exc
-    lo = "-inf" if low is None else f"{low:g}"
-    hi = "inf" if high is None else f"{high:g}"
-    left = "(" if low is None or low_open else "["
-    right = ")" if high is None or high_open else "]"
-    interval = f"{left}{lo}, {hi}{right}"
-    bad = ~np.isfinite(a)
-    if low is not None:
-        bad |= (a <= low) if low_open else (a < low)
-    if high is not None:
-        bad |= (a >= high) if high_open else (a > high)
-    if bad.any():
-        first = a[bad].flat[0] if a.ndim else float(a)
-        raise ValueError(f"{name} must be finite and in {interval}; got {first!r}")
-    return a
-
-
-def _out(a: np.ndarray):
-    return a[()] if a.ndim == 0 else a
-
-
-# --------------------------------------------------------------------------- groups
-
-def effective_density(rho_p, rho_f, C_M=1.0):
-    """``rho* = rho_p + C_M rho_f`` (below eq. St): particle density plus added mass."""
-    rho_p = _arr("rho_p", rho_p, low=0.0)
-    rho_f = _arr("rho_f", rho_f, low=0.0, low_open=False)
-    C_M = _arr("C_M", C_M, low=0.0, low_open=False)
-    return _out(rho_p + C_M * rho_f)
-
-
-def added_mass_per_length(rho_p, rho_f, radius, C_M=1.0):
-    """``m* = rho* pi R^2`` (below eq. motion), mass per unit length with added mass."""
-    radius = _arr("radius", radius, low=0.0)
-    return _out(np.asarray(effective_density(rho_p, rho_f, C_M)) * np.pi * radius**2)
-
-
-def stokes_number(rho_p, rho_f, diameter, v_t, mu, C_M=1.0):
-    """[St] ``St = rho* D V_t / (9 mu)`` with ``rho* = rho_p + C_M rho_f``; ``v_t`` a speed."""
-    diameter = _arr("diameter", diameter, low=0.0)
-    v_t = _arr("v_t", v_t, low=0.0)
-    mu = _arr("mu", mu, low=0.0)
-    return _out(np.asarray(effective_density(rho_p, rho_f, C_M)) * diameter * v_t / (9.0 * mu))
-
-
-def reynolds_number(rho_f, diameter, v_t, mu):
-    """[Re] ``Re = rho_f D V_t / mu``; ``v_t`` a speed."""
-    rho_f = _arr("rho_f", rho_f, low=0.0, low_open=False)
-    diameter = _arr("diameter", diameter, low=0.0)
-    v_t = _arr("v_t", v_t, low=0.0)
-    mu = _arr("mu", mu, low=0.0)
-    return _out(rho_f * diameter * v_t / mu)
 
 
 # --------------------------------------------------------------------------- approach
 
 def critical_stokes(eta, gamma=GAMMA_DISC):
     """[Stc] ``St_c = gamma eta^(-1/2)``; ``gamma = 8/(3 sqrt 2)`` is the disc's value."""
-    eta = _arr("eta", eta, low=0.0)
-    gamma = _arr("gamma", gamma, low=0.0)
-    return _out(gamma / np.sqrt(eta))
+    eta = checked_array("eta", eta, low=0.0)
+    gamma = checked_array("gamma", gamma, low=0.0)
+    return scalar_or_array(gamma / np.sqrt(eta))
 
 
 def eta_from_critical_stokes(St_c, gamma=GAMMA_DISC):
     """Inverse of [Stc]: ``eta = (gamma/St_c)^2``."""
-    St_c = _arr("St_c", St_c, low=0.0)
-    gamma = _arr("gamma", gamma, low=0.0)
-    return _out((gamma / St_c) ** 2)
+    St_c = checked_array("St_c", St_c, low=0.0)
+    gamma = checked_array("gamma", gamma, low=0.0)
+    return scalar_or_array((gamma / St_c) ** 2)
 
 
 def _ratio_rb(St: np.ndarray, St_c: np.ndarray) -> np.ndarray:
@@ -157,9 +100,9 @@ def _ratio_rb(St: np.ndarray, St_c: np.ndarray) -> np.ndarray:
 
 def vc_over_vt(St, St_c):
     """[Vc_Vt] ``V_c/V_t = 1 - St_c/St`` for ``St > St_c``, 0 below (no contact)."""
-    St = _arr("St", St, low=0.0)
-    St_c = _arr("St_c", St_c, low=0.0)
-    return _out(_ratio_rb(St, St_c))
+    St = checked_array("St", St, low=0.0)
+    St_c = checked_array("St_c", St_c, low=0.0)
+    return scalar_or_array(_ratio_rb(St, St_c))
 
 
 def vc_over_vt_leading_order(St, eta, zeta0_over_R=1.0):
@@ -173,13 +116,13 @@ def vc_over_vt_leading_order(St, eta, zeta0_over_R=1.0):
     starting point) it drops ``(St_c/St) sqrt(eta)``, at most ``sqrt(eta)`` (at St = St_c).
     Zero when the body stops before contact.
     """
-    St = _arr("St", St, low=0.0)
-    eta = _arr("eta", eta, low=0.0)
-    z0 = _arr("zeta0_over_R", zeta0_over_R, low=0.0)
+    St = checked_array("St", St, low=0.0)
+    eta = checked_array("eta", eta, low=0.0)
+    z0 = checked_array("zeta0_over_R", zeta0_over_R, low=0.0)
     if np.any(z0 <= eta):
         raise ValueError("zeta0_over_R must be > eta (start above the contact cut-off)")
-    St_c = GAMMA_DISC / np.sqrt(eta)
-    return _out(np.maximum(1.0 - St_c / St * (1.0 - np.sqrt(eta / z0)), 0.0))
+    St_c = critical_stokes(eta)
+    return scalar_or_array(np.maximum(1.0 - St_c / St * (1.0 - np.sqrt(eta / z0)), 0.0))
 
 
 # --------------------------------------------------------------------------- contact
@@ -187,30 +130,30 @@ def vc_over_vt_leading_order(St, eta, zeta0_over_R=1.0):
 def lubrication_coefficient(mu, eta):
     """[damp_oscill] ``lambda = (6/sqrt 2) pi mu eta^(-3/2)`` (N s/m^2 per unit length):
     eq. Flub's coefficient frozen at the cut-off gap ``zeta = eta R``."""
-    mu = _arr("mu", mu, low=0.0)
-    eta = _arr("eta", eta, low=0.0)
-    return _out(6.0 / math.sqrt(2.0) * np.pi * mu * eta**-1.5)
+    mu = checked_array("mu", mu, low=0.0)
+    eta = checked_array("eta", eta, low=0.0)
+    return scalar_or_array(mu * np.asarray(leading_order_force_coefficient(eta)))
 
 
 def contact_time(m_star, k_n):
     """Contact time of the undamped spring, ``tau = pi sqrt(m*/k_n)`` (below eq. Vr_Vc0)."""
-    m_star = _arr("m_star", m_star, low=0.0)
-    k_n = _arr("k_n", k_n, low=0.0)
-    return _out(np.pi * np.sqrt(m_star / k_n))
+    m_star = checked_array("m_star", m_star, low=0.0)
+    k_n = checked_array("k_n", k_n, low=0.0)
+    return scalar_or_array(np.pi * np.sqrt(m_star / k_n))
 
 
 def damping_exponent(lam, tau, m_star):
     """``lambda tau / (2 m*)``, the exponent of [Vr_Vc0]."""
-    lam = _arr("lam", lam, low=0.0, low_open=False)
-    tau = _arr("tau", tau, low=0.0, low_open=False)
-    m_star = _arr("m_star", m_star, low=0.0)
-    return _out(lam * tau / (2.0 * m_star))
+    lam = checked_array("lam", lam, low=0.0, low_open=False)
+    tau = checked_array("tau", tau, low=0.0, low_open=False)
+    m_star = checked_array("m_star", m_star, low=0.0)
+    return scalar_or_array(lam * tau / (2.0 * m_star))
 
 
 def vr_over_vc(lam, tau, m_star):
     """[Vr_Vc0] ``V_r/V_c = -exp(-lambda tau/(2 m*))`` (damped oscillator, exact for the
     linear ODE when ``tau`` is its damped half period)."""
-    return _out(-np.exp(-np.asarray(damping_exponent(lam, tau, m_star))))
+    return scalar_or_array(-np.exp(-np.asarray(damping_exponent(lam, tau, m_star))))
 
 
 def e_general(St, St_c, lam, tau, m_star):
@@ -218,10 +161,10 @@ def e_general(St, St_c, lam, tau, m_star):
 
     ``lam`` (N s/m^2), ``tau`` (s), ``m_star`` (kg/m) are dimensional, per unit length.
     """
-    St = _arr("St", St, low=0.0)
-    St_c = _arr("St_c", St_c, low=0.0)
+    St = checked_array("St", St, low=0.0)
+    St_c = checked_array("St_c", St_c, low=0.0)
     x = np.asarray(damping_exponent(lam, tau, m_star))
-    return _out(_ratio_rb(St, St_c) * np.exp(-x))
+    return scalar_or_array(_ratio_rb(St, St_c) * np.exp(-x))
 
 
 def e_RB(St, St_c):
@@ -236,12 +179,12 @@ def e_Iz(St, St_c):
     ``tau = pi sqrt(m*/k_n)``; the step uses the disc relation ``St_c = 8/(3 sqrt 2)
     eta^(-1/2)``. 0 for ``St <= St_c``.
     """
-    St = _arr("St", St, low=0.0)
-    St_c = _arr("St_c", St_c, low=0.0)
+    St = checked_array("St", St, low=0.0)
+    St_c = checked_array("St_c", St_c, low=0.0)
     above = St > St_c
     gap = np.where(above, St - St_c, 1.0)  # placeholder where masked: no 0-division
     x = np.pi / (2.0 * math.sqrt(2.0)) * np.sqrt(St_c / gap)
-    return _out(np.where(above, (1.0 - St_c / St) * np.exp(-x), 0.0))
+    return scalar_or_array(np.where(above, (1.0 - St_c / St) * np.exp(-x), 0.0))
 
 
 def tau_Iz(St, St_c, eta):
@@ -253,27 +196,27 @@ def tau_Iz(St, St_c, eta):
     [tc_Iz] (:func:`tau_Iz_printed`) by the factor ``sqrt(2 rho_p/rho*)``. ``inf`` for
     ``St <= St_c`` (no contact: the balance has ``V_c = 0``). Returns ``tau_Iz V_t/D``.
     """
-    St = _arr("St", St, low=0.0)
-    St_c = _arr("St_c", St_c, low=0.0)
-    eta = _arr("eta", eta, low=0.0)
+    St = checked_array("St", St, low=0.0)
+    St_c = checked_array("St_c", St_c, low=0.0)
+    eta = checked_array("eta", eta, low=0.0)
     r = 1.0 - St_c / St
     safe = np.where(r > 0, r, 1.0)
     t = 0.5 * np.pi * np.sqrt(3.0 / (2.0 * math.sqrt(2.0)) * St / safe) * eta**1.25
-    return _out(np.where(r > 0, t, np.inf))
+    return scalar_or_array(np.where(r > 0, t, np.inf))
 
 
 def tau_Iz_printed(St, St_c, eta, rho_p, rho_star):
     """The seed's printed [tc_Iz], kept for comparison (see the module docstring):
     ``tau_Iz V_t/D = (pi/2) ((3/sqrt 2)(rho_p/rho*) St/(1 - St_c/St))^(1/2) eta^(5/4)``."""
-    St = _arr("St", St, low=0.0)
-    St_c = _arr("St_c", St_c, low=0.0)
-    eta = _arr("eta", eta, low=0.0)
-    rho_p = _arr("rho_p", rho_p, low=0.0)
-    rho_star = _arr("rho_star", rho_star, low=0.0)
+    St = checked_array("St", St, low=0.0)
+    St_c = checked_array("St_c", St_c, low=0.0)
+    eta = checked_array("eta", eta, low=0.0)
+    rho_p = checked_array("rho_p", rho_p, low=0.0)
+    rho_star = checked_array("rho_star", rho_star, low=0.0)
     r = 1.0 - St_c / St
     safe = np.where(r > 0, r, 1.0)
     t = 0.5 * np.pi * np.sqrt(3.0 / math.sqrt(2.0) * rho_p / rho_star * St / safe) * eta**1.25
-    return _out(np.where(r > 0, t, np.inf))
+    return scalar_or_array(np.where(r > 0, t, np.inf))
 
 
 def e_mC(St, St_c, tc_VtD, gamma=GAMMA_DISC, S_tilde=S_TILDE_DISC):
@@ -284,13 +227,13 @@ def e_mC(St, St_c, tc_VtD, gamma=GAMMA_DISC, S_tilde=S_TILDE_DISC):
     and ``eta = (gamma/St_c)^2``; exactly [e_general] for the disc (``S_tilde = pi/4``).
     ``tc_VtD`` is the dimensionless contact time ``t_c V_t/D``. 0 for ``St <= St_c``.
     """
-    St = _arr("St", St, low=0.0)
-    St_c = _arr("St_c", St_c, low=0.0)
-    tc = _arr("tc_VtD", tc_VtD, low=0.0, low_open=False)
-    gamma = _arr("gamma", gamma, low=0.0)
-    S_tilde = _arr("S_tilde", S_tilde, low=0.0)
+    St = checked_array("St", St, low=0.0)
+    St_c = checked_array("St_c", St_c, low=0.0)
+    tc = checked_array("tc_VtD", tc_VtD, low=0.0, low_open=False)
+    gamma = checked_array("gamma", gamma, low=0.0)
+    S_tilde = checked_array("S_tilde", S_tilde, low=0.0)
     x = np.pi / (3.0 * math.sqrt(2.0)) * (St_c / gamma) ** 3 * tc / (S_tilde * St)
-    return _out(_ratio_rb(St, St_c) * np.exp(-x))
+    return scalar_or_array(_ratio_rb(St, St_c) * np.exp(-x))
 
 
 def _band(central: np.ndarray, spread_rel: float):
@@ -299,19 +242,19 @@ def _band(central: np.ndarray, spread_rel: float):
 
 def tc_mC1(St, St_c=ST_C_SEED_EXPERIMENTS):
     """Seed's constant fit ``t_C1 V_t/D = (6 +- 3) 1e-2``: returns (central, low, high)."""
-    St = _arr("St", St, low=0.0)
-    _arr("St_c", St_c, low=0.0)
+    St = checked_array("St", St, low=0.0)
+    checked_array("St_c", St_c, low=0.0)
     c = np.full_like(St, TC1_CENTRAL)
-    return tuple(_out(a) for a in _band(c, TC1_SPREAD / TC1_CENTRAL))
+    return tuple(scalar_or_array(a) for a in _band(c, TC1_SPREAD / TC1_CENTRAL))
 
 
 def tc_mC2(St, St_c=ST_C_SEED_EXPERIMENTS):
     """Seed's fit ``t_C2 V_t/D = (8 +- 4) 1e-3 sqrt(St/St_c - 1)`` (0 below ``St_c``):
     returns (central, low, high)."""
-    St = _arr("St", St, low=0.0)
-    St_c = _arr("St_c", St_c, low=0.0)
+    St = checked_array("St", St, low=0.0)
+    St_c = checked_array("St_c", St_c, low=0.0)
     c = TC2_CENTRAL * np.sqrt(np.maximum(St / St_c - 1.0, 0.0))
-    return tuple(_out(a) for a in _band(c, TC2_SPREAD / TC2_CENTRAL))
+    return tuple(scalar_or_array(a) for a in _band(c, TC2_SPREAD / TC2_CENTRAL))
 
 
 def _e_band(St, St_c, tcs, gamma, S_tilde):
@@ -337,30 +280,3 @@ def e_mC2(St, St_c=ST_C_SEED_EXPERIMENTS, gamma=GAMMA_SEED_EXPERIMENTS,
     """[e_model2] ``e_mC`` with ``t_C2 V_t/D = (8 +- 4) 1e-3 sqrt(St/St_c - 1)``; returns
     (central, low, high). Same prefactor remark as :func:`e_mC1`."""
     return _e_band(St, St_c, tc_mC2(St, St_c), gamma, S_tilde)
-
-
-# --------------------------------------------------------------------------- stiffness
-
-def hertz_time(mass_per_length, youngs_modulus, radius, v_c):
-    """[Tc] Hertz-like contact time of the seed, ``T_H = [((m/L)/E)^2 R/(2 V_c)]^(1/5)``.
-
-    ``mass_per_length`` is ``m/L = rho_p pi R^2`` (kg/m, the solid's mass, no added mass),
-    ``youngs_modulus`` E (Pa), ``radius`` R (m), ``v_c`` the velocity at contact onset (m/s;
-    only its magnitude enters, so a signed, downward ``V_c`` is accepted; 0 is refused).
-    """
-    m = _arr("mass_per_length", mass_per_length, low=0.0)
-    E = _arr("youngs_modulus", youngs_modulus, low=0.0)
-    R = _arr("radius", radius, low=0.0)
-    v = np.abs(_arr("v_c", v_c))
-    if np.any(v == 0.0):
-        raise ValueError("v_c must be a finite, non-zero velocity (|v_c| > 0)")
-    return _out(((m / E) ** 2 * R / (2.0 * v)) ** 0.2)
-
-
-def spring_stiffness(mass_per_length, alpha, t_h):
-    """[kn] ``k_n = (m/L) pi^2/(alpha T_H)^2`` (N/m^2 per unit length): the stiffness whose
-    dry contact time ``pi sqrt((m/L)/k_n)`` is ``alpha T_H``."""
-    m = _arr("mass_per_length", mass_per_length, low=0.0)
-    alpha = _arr("alpha", alpha, low=0.0)
-    t_h = _arr("t_h", t_h, low=0.0)
-    return _out(m * np.pi**2 / (alpha * t_h) ** 2)

@@ -24,7 +24,7 @@ CORE_MAY_IMPORT = {
     # prints the estimated ones
     "theory.dimensionless": ("core.diagnostics", "core.__main__", "core.scene*"),
     # a scene's target_stokes becomes a viscosity through the terminal-velocity estimate
-    "theory.drag": ("core.scene*", "core.drag"),
+    "theory.drag": ("core.scene*",),
     # the contact's Hertz rule (array functions) checks its arguments like every formula
     "theory.validation": ("core.contact",),
     # the CLI's printout shows V_c/V_t next to the seed's closed form (not the solver)
@@ -106,8 +106,7 @@ def test_theory_imports_no_verification_benchmarks_and_core_only_where_argued(pa
 
 
 def test_the_argued_imports_are_the_ones_in_use():
-    """No stale permission: every allowed edge is used by some module (the scene module's
-    ``theory.drag`` and the temporary ``core.drag`` only while they exist)."""
+    """No stale permission: every allowed edge is used by some module."""
     used = {(m, _module_name(p)) for p in _modules("core") for m in imported_modules(p)}
     for m, pats in CORE_MAY_IMPORT.items():
         assert any(u == m and any(fnmatch.fnmatchcase(n, pat) for pat in pats)

@@ -36,7 +36,7 @@ def bench(session):
 @nox.session
 def lint(session):
     session.install(*PINNED, "ruff")
-    session.run("ruff", "check", "core", "verification", "benchmarks", "tests")
+    session.run("ruff", "check", "core", "theory", "verification", "benchmarks", "tests")
 
 
 @nox.session

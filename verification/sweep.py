@@ -502,10 +502,10 @@ def strip_timings(result: Mapping[str, Any]) -> dict[str, Any]:
 # --- runners ---------------------------------------------------------------------------------
 
 def ode_runner(scene: Any) -> dict[str, Any]:
-    """The seed's lubrication/spring ODE (core/ode_model.py, leading-order lubrication) at
+    """The seed's lubrication/spring ODE (theory/ode.py, leading-order lubrication) at
     the scene's parameters, ~1 ms: the cheap fidelity of a DNS sweep, with the same result
-    keys. V_t is the drag estimate (core/drag.py), not a measured one."""
-    from core import ode_model
+    keys. V_t is the drag estimate (theory/drag.py), not a measured one."""
+    from theory import ode as ode_model
 
     c, b = scene.contact, scene.body
     v_t = scene.estimated_terminal_velocity

@@ -15,8 +15,12 @@ def main(argv: list[str] | None = None) -> int:
     if args == ["--reference"]:
         print(reference_markdown(), end="")
         return 0
-    if not args:
-        print("usage: python -m core.scene FILE.toml... | --reference", file=sys.stderr)
+    usage = "usage: python -m core.scene FILE.toml... | --reference"
+    if args in (["-h"], ["--help"]):
+        print(usage)
+        return 0
+    if not args or any(a.startswith("-") for a in args):  # an option is not a file name
+        print(usage, file=sys.stderr)
         return 2
     status = 0
     for path in args:

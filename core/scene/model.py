@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
-from core import drag
+from theory import drag
 from core.scene.gridding import grid_shape
 from core.scene.schema import (
     BYTES_PER_CELL,
@@ -143,14 +143,14 @@ class Scene:
 
     @cached_property
     def fluid_viscosity(self) -> float:
-        """The viscosity: given, or solved from ``target_stokes`` (core/drag.py)."""
+        """The viscosity: given, or solved from ``target_stokes`` (theory/drag.py)."""
         if self.fluid.viscosity is not None:
             return self.fluid.viscosity
         return viscosity_from_stokes(self.fluid, self.body, self.domain)
 
     @cached_property
     def estimated_terminal_velocity(self) -> float | None:
-        """Estimated settling speed (m/s) from core/drag.py, None if the body does not settle
+        """Estimated settling speed (m/s) from theory/drag.py, None if the body does not settle
         (rho_p <= rho_f, no gravity) or the estimate does not apply."""
         f, b = self.fluid, self.body
         try:
@@ -200,7 +200,7 @@ def channel_half_width(dom: Domain, body: Body) -> float:
 
 
 def viscosity_from_stokes(fluid: Fluid, body: Body, dom: Domain) -> float:
-    """The viscosity that gives ``fluid.target_stokes`` (core/drag.py); raises ValueError or
+    """The viscosity that gives ``fluid.target_stokes`` (theory/drag.py); raises ValueError or
     ArithmeticError where the estimate does not apply."""
     return drag.viscosity_for_stokes(fluid.target_stokes, body.radius, body.density,
                                      fluid.density, fluid.gravity, channel_half_width(dom, body))

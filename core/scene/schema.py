@@ -299,7 +299,7 @@ _FLUID = Table("fluid", Fluid, True, "The fluid and gravity.", (
     _pos("viscosity", "dynamic viscosity mu; give exactly one of viscosity, target_stokes",
          "Pa s", group="viscosity"),
     _pos("target_stokes", "the Stokes number St = rho* D V_t / (9 mu) to aim at: mu is "
-         "solved from an estimate of V_t (core/drag.py); the measured St is reported",
+         "solved from an estimate of V_t (theory/drag.py); the measured St is reported",
          group="viscosity"),
     Key("model", _S, "navier-stokes", choices=("navier-stokes", "stokes"),
         doc='"stokes" drops the advection term'),

@@ -36,14 +36,22 @@ that regime, V_t is underestimated by ~5-10 %.
 Terminal velocity: ``(rho_p - rho_f) g pi R^2 = F(V_t)`` solved with ``brentq`` on
 ``[0, min(V_S, V_I)]`` where ``V_S`` and ``V_I`` are the speeds at which F_S or the quadratic
 part of F_I alone balance the weight (both upper bounds since ``F >= F_S`` and
-``F >= 0.5 rho_f V^2 D``). All functions take SI units and return SI units.
+``F >= 0.5 rho_f V^2 D``). All functions take SI units and return SI units; St is
+:func:`theory.dimensionless.stokes_number`.
+
+The solver's scene module imports this one (a scene may give ``fluid.target_stokes``
+instead of a viscosity): :func:`viscosity_for_stokes` sets the DNS's viscosity, so its
+numbers are part of every such DNS's input.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from scipy.optimize import brentq
+
+from theory.dimensionless import stokes_number
 
 FAXEN_COEFFS = (-0.9157, 1.7244, -1.7302, 2.4056, -4.5913)  # constant, k^2, k^4, k^6, k^8
 K_MAX = 0.5  # confinement beyond which Faxen's series is not used (it changes sign at ~0.64)
@@ -79,15 +87,12 @@ def white_drag_coefficient(re: float) -> float:
     return 1.0 + 10.0 * re ** (-2.0 / 3.0)
 
 
-def reynolds_number(radius: float, rho_f: float, mu: float, v: float) -> float:
-    """``Re = rho_f D |V| / mu`` (seed eq. Re)."""
-    return rho_f * 2.0 * radius * abs(v) / mu
-
-
-def stokes_number(radius: float, rho_p: float, rho_f: float, mu: float, v: float,
-                  C_M: float = 1.0) -> float:
-    """``St = rho* D |V| / (9 mu)``, ``rho* = rho_p + C_M rho_f`` (seed eq. St)."""
-    return (rho_p + C_M * rho_f) * 2.0 * radius * abs(v) / (9.0 * mu)
+def faxen_terminal_velocity(radius: float, rho_p: float, rho_f: float, mu: float,
+                            gravity: float, half_width: float) -> float:
+    """``U_t = (rho_p - rho_f) g pi a^2 / (mu lambda(k))``, ``k = a/l`` (Faxen): the
+    terminal velocity where Faxen's drag alone balances the buoyant weight (Re -> 0)."""
+    lam = faxen_lambda(radius / half_width)
+    return (rho_p - rho_f) * gravity * math.pi * radius**2 / (mu * lam)
 
 
 def drag_force(v: float, radius: float, rho_f: float, mu: float, half_width: float) -> float:
@@ -176,7 +181,8 @@ def viscosity_for_stokes(target_st: float, radius: float, rho_p: float, rho_f: f
     def st_of(log_mu: float) -> float:
         mu = math.exp(log_mu)
         v = terminal_velocity_estimate(radius, rho_p, rho_f, mu, gravity, half_width)
-        return stokes_number(radius, rho_p, rho_f, mu, v, C_M)
+        with np.errstate(over="ignore"):  # absurd inputs overflow to inf, like float math
+            return float(stokes_number(rho_p, rho_f, 2.0 * radius, v, mu, C_M))
 
     lo, hi = math.log(MU_BRACKET[0]), math.log(MU_BRACKET[1])
     st_lo, st_hi = st_of(lo), st_of(hi)  # St(mu_min) is the largest reachable

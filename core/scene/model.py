@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
-from theory import drag
 from core.scene.gridding import grid_shape
 from core.scene.schema import (
     BYTES_PER_CELL,
@@ -33,6 +32,7 @@ from core.scene.schema import (
     unknown_key,
 )
 from core.scene.text import dump_toml
+from theory import drag
 
 
 @dataclass(frozen=True)

@@ -408,7 +408,6 @@ def _build_and_run(args, scene, out: Path, data: dict | None) -> int:
     t_run = time.perf_counter()
     try:
         _start_folder(out, scene, resume=data is not None)
-        _attach_field_writer(sim, out)
         code, res = _execute(sim, scene, out, progress=not args.no_progress)
         if code in (EXIT_OK, EXIT_INCOMPLETE) and scene.output.vtk:
             _write_final_fields(sim, out)
@@ -547,28 +546,6 @@ def _contact_state(sim) -> str:
     if "onset" in kinds:
         return " (the body is in contact: e = n/a)"
     return " (no contact yet: e = n/a)"
-
-
-def _attach_field_writer(sim, out: Path) -> None:
-    """Write the fields through core.io's FieldWriter after each step.
-
-    Until ``Simulation.run`` calls the writer itself (see core/io.py, ``field_writer``),
-    the step method of this instance is wrapped; the writer is one per simulation and
-    idempotent per step, so the wrapper stays harmless once the driver does it."""
-    from core import io
-
-    fw = io.field_writer(sim, out)
-    if fw is None:
-        return
-    step = sim.step
-
-    def stepped() -> float:
-        dt = step()
-        fw.after_step(sim)
-        return dt
-
-    sim.step = stepped
-    fw.start(sim)
 
 
 def _write_final_fields(sim, out: Path) -> None:

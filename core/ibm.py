@@ -298,6 +298,12 @@ class DiscIBM:
         self.last_box_size += qb.size
         return dtf, X, Y, bs.dV
 
+    def box_extents(self) -> dict[str, tuple[int, int, int, int]]:
+        """The persistent boxes' index ranges ``(i0, i1, j0, j1)`` per component: what a
+        checkpoint saves so that :meth:`restore_boxes` continues bit for bit."""
+        return {comp: (bs.ib.start, bs.ib.stop, bs.jb.start, bs.jb.stop)
+                for comp, bs in self._box_solvers.items()}
+
     def restore_boxes(self, boxes: dict[str, tuple[int, int, int, int]]) -> None:
         """Recreate the persistent boxes (index ranges) saved in a checkpoint, so that a
         restarted run continues bit for bit."""

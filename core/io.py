@@ -27,9 +27,9 @@ pyvista and matplotlib are imported only when a file that needs them is written.
 Driver hook: ``fw = field_writer(sim, out_dir)`` (None unless ``[output] fields_every`` or
 ``snapshot_times`` is set), ``fw.start(sim)`` before the first step (it writes the initial
 state, or after a restart drops the records later than the restored time) and
-``fw.after_step(sim)`` after each step. ``python -m core run`` installs the hook itself
-until ``Simulation.run`` makes these calls; the writer is one per simulation and idempotent
-per step, so both may coexist.
+``fw.after_step(sim)`` after each step; ``Simulation.run`` makes these calls. The writer
+is one per simulation (kept as ``sim.field_writer``) and idempotent per step, so a caller
+that writes the final state too (``python -m core run --vtk``) never writes a step twice.
 
 Headless rendering: with no X display, VTK >= 9.4 tries X first, warns, and falls back to
 EGL (Mesa llvmpipe here); :func:`snapshot_png` selects the EGL (else OSMesa) render window
@@ -714,9 +714,9 @@ def field_writer(sim, out_dir: str | Path | None, **kw) -> FieldWriter | None:
     or None when there is no output directory or nothing to write."""
     if out_dir is None:
         return None
-    fw = getattr(sim, "_field_writer", None)
+    fw = getattr(sim, "field_writer", None)
     if fw is not None and fw.out == Path(out_dir):
         return fw
     fw = FieldWriter.for_simulation(sim, out_dir, **kw)
-    sim._field_writer = fw
+    sim.field_writer = fw
     return fw

@@ -129,6 +129,7 @@ class Simulation:
     message: str = ""
     wall_time: float = 0.0
     setup_time: float | None = None  # wall time of from_scene (and a checkpoint's load)
+    field_writer: Any = field(default=None, repr=False)  # core.io's, made by run() if asked
     _cfl_at: int = -1
     _cfl_value: float = 0.0
 
@@ -584,9 +585,8 @@ class Simulation:
             d["body_state"] = np.array(json.dumps(_plain(asdict(self.body_state))))
             d["events"] = np.array(json.dumps(_plain([asdict(e) for e in self.body.events])))
         if self.ibm is not None:  # the implicit forcing's persistent boxes: restart bitwise
-            for comp, bs in self.ibm._box_solvers.items():
-                d[f"ibm_box_{comp}"] = np.array([bs.ib.start, bs.ib.stop, bs.jb.start,
-                                                 bs.jb.stop])
+            for comp, extent in self.ibm.box_extents().items():
+                d[f"ibm_box_{comp}"] = np.array(extent)
         with atomic.atomic_path(path, suffix=".npz") as tmp:
             np.savez(tmp, **d)
 

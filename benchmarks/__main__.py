@@ -27,6 +27,7 @@ from benchmarks import tracking as T
 from benchmarks.calibration import TIMER_NAMES, calibrate, summarize
 from benchmarks.inject import ENV as INJECT_ENV
 from benchmarks.inject import parse as parse_inject
+from core import atomic
 
 DEFAULT_OUT = T.ROOT / "out" / "bench"
 STEP_SUITE = "benchmarks/test_bench_step.py"
@@ -145,7 +146,7 @@ def measure(paths, k, out: Path, tag: str, a):
     cal = summarize(blocks, a.stat)
     cal["suite_wall_s"] = elapsed
     cal["timer"] = a.timer
-    (out / f"results{tag}.json").write_text(json.dumps({"benchmarks": raw}, indent=1))
+    atomic.write_text(out / f"results{tag}.json", json.dumps({"benchmarks": raw}, indent=1))
     return (rc_all if ran else 5), results, cal, cal_of
 
 

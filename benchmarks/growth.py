@@ -14,12 +14,15 @@ the cell count for the total and for its elliptic and non-elliptic parts, and
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from core import atomic
 
 
 @dataclass(frozen=True)
@@ -148,19 +151,18 @@ def write_growth(table: GrowthTable, out_dir: str | Path, stem: str = "growth") 
     """``<out_dir>/<stem>.md`` and ``<stem>.csv`` (rows) and ``<stem>_fits.csv``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    md = out / f"{stem}.md"
-    md.write_text(table.markdown() + "\n")
-    rows_csv = out / f"{stem}.csv"
-    with rows_csv.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
-        w.writeheader()
-        for r in table.rows:
-            w.writerow(r)
-    fits_csv = out / f"{stem}_fits.csv"
-    with fits_csv.open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["family", "part", "exponent", "stderr", "prefactor", "r2", "n"])
-        for fam, fits in table.fits.items():
-            for part, p in fits.items():
-                w.writerow([fam, part, p.exponent, p.stderr, p.prefactor, p.r2, p.n])
+    md = atomic.write_text(out / f"{stem}.md", table.markdown() + "\n")
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=COLUMNS)
+    w.writeheader()
+    for r in table.rows:
+        w.writerow(r)
+    rows_csv = atomic.write_text(out / f"{stem}.csv", buf.getvalue())
+    buf = io.StringIO(newline="")
+    w = csv.writer(buf)
+    w.writerow(["family", "part", "exponent", "stderr", "prefactor", "r2", "n"])
+    for fam, fits in table.fits.items():
+        for part, p in fits.items():
+            w.writerow([fam, part, p.exponent, p.stderr, p.prefactor, p.r2, p.n])
+    fits_csv = atomic.write_text(out / f"{stem}_fits.csv", buf.getvalue())
     return [md, rows_csv, fits_csv]

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from core import atomic
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 BASELINE_PATH = HERE / "baseline.json"
@@ -330,11 +332,7 @@ def read_baseline(path: str | Path = BASELINE_PATH) -> dict | None:
 
 
 def write_baseline(doc: dict, path: str | Path = BASELINE_PATH) -> None:
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(p.name + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n")
-    os.replace(tmp, p)
+    atomic.write_text(path, json.dumps(doc, indent=1, sort_keys=False) + "\n")
 
 
 # --------------------------------------------------------------------------- history
@@ -362,10 +360,13 @@ def history_record(normalized: dict[str, float], results: dict[str, BenchResult]
 
 
 def append_history(record: dict, path: str | Path = HISTORY_PATH) -> None:
+    # the whole file is rewritten atomically (it is small): a killed run never leaves half
+    # a line that would make the history unreadable
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    with p.open("a") as f:
-        f.write(json.dumps(record, sort_keys=False, allow_nan=False) + "\n")
+    old = p.read_text() if p.exists() else ""
+    if old and not old.endswith("\n"):
+        old += "\n"
+    atomic.write_text(p, old + json.dumps(record, sort_keys=False, allow_nan=False) + "\n")
 
 
 def read_history(path: str | Path = HISTORY_PATH) -> list[dict]:

@@ -23,7 +23,8 @@ from pathlib import Path
 from typing import Any
 
 
-def _fsync_dir(folder: Path) -> None:
+def fsync_folder(folder: Path) -> None:
+    """Make a rename inside ``folder`` durable (no-op where folders cannot be opened)."""
     try:
         fd = os.open(folder, os.O_RDONLY)
     except OSError:  # e.g. Windows: folders cannot be opened
@@ -65,7 +66,7 @@ def atomic_path(path: Path | str, suffix: str = "") -> Iterator[Path]:
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
-    _fsync_dir(path.parent)
+    fsync_folder(path.parent)
 
 
 def write_bytes(path: Path | str, data: bytes) -> Path:

@@ -119,7 +119,7 @@ class CaseCache:
             files_dir: Path) -> CacheEntry:
         """Store ``record`` with the files it lists (relative to ``files_dir``); ``meta``
         gains ``files``, the sha256 of each file stored."""
-        from core.atomic import write_bytes, write_json, write_text
+        from core.atomic import fsync_folder, write_bytes, write_json, write_text
 
         self.root.mkdir(parents=True, exist_ok=True)
         tmp = self.root / f".{key}.tmp-{os.getpid()}"
@@ -143,6 +143,7 @@ class CaseCache:
             if final.exists():
                 shutil.rmtree(final)
             os.replace(tmp, final)
+            fsync_folder(self.root)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from core.atomic import write_bytes, write_text
+from core.atomic import fsync_folder, write_bytes, write_text
 from verification import provenance as prov
 from verification.cache import (
     CacheEntry,
@@ -453,6 +453,7 @@ def _publish(tmp: Path, published: Path, reports_dir: Path, version: str) -> Non
         shutil.rmtree(old, ignore_errors=True)
     else:
         os.rename(tmp, published)
+    fsync_folder(reports_dir)  # the swap itself survives a crash
 
 
 def index_text(reports_dir: Path) -> str:

@@ -45,8 +45,8 @@ C_CONTACT = math.pi**2 / 3.0 - 1.0  # added-mass coefficient of a cylinder touch
 _K_EXPLICIT = 50  # terms summed explicitly before the Euler-Maclaurin tail
 _H_FAR = 1e12  # "infinity" for the approach start (C - 1 ~ 5e-25, leading-order rest 2e-6/St)
 
-__all__ = ["C_CONTACT", "wall_added_mass_coefficient", "approach_vc_over_vt",
-           "inviscid_vc_over_vt"]
+__all__ = ["C_CONTACT", "wall_added_mass_coefficient", "wall_added_mass_slope",
+           "approach_vc_over_vt", "inviscid_vc_over_vt"]
 
 
 def _inv_sinh2(x: np.ndarray) -> np.ndarray:
@@ -71,6 +71,42 @@ def _coefficient(h: float) -> float:
     tail = coth_minus_1 / a + 0.5 * g - dg / 12.0
     sinh2 = h * (2.0 + h)  # sinh^2(a) = cosh^2 - 1
     return 2.0 * sinh2 * (head + tail) - 1.0
+
+
+def _slope(h: float) -> float:
+    """``dC/dh = 4 cosh(a) S + 2 sinh(a) dS/da`` (``S = sum sinh^-2(n a)``, ``da/dh =
+    1/sinh a``), the sums as in :func:`_coefficient`. Its two terms cancel to leading order
+    near contact (``C ~ C_CONTACT - 2 sqrt(2 h)``), which costs a factor ~``1/a`` of the
+    series' relative accuracy."""
+    if h == 0.0:
+        return -math.inf
+    a = math.log1p(h + math.sqrt(h * (2.0 + h)))
+    n = np.arange(1, _K_EXPLICIT)
+    g = _inv_sinh2(n * a)
+    coth = 1.0 / np.tanh(n * a)
+    S_head = float(np.sum(g))
+    dS_head = float(np.sum(-2.0 * n * coth * g))  # d/da sinh^-2(n a) = -2 n coth sinh^-2
+    K = float(_K_EXPLICIT)
+    x = K * a
+    gK = float(_inv_sinh2(np.array(x)))
+    cothK = 1.0 / math.tanh(x)
+    coth_minus_1 = 2.0 * math.exp(-2.0 * x) / -math.expm1(-2.0 * x)
+    S_tail = coth_minus_1 / a + 0.5 * gK + 2.0 * a * gK * cothK / 12.0
+    # p(n) = -2 n coth(n a) sinh^-2(n a): int_K^inf p dn (by parts) + p(K)/2 - p'(K)/12
+    p = -2.0 * K * cothK * gK
+    dp = -2.0 * cothK * gK + 2.0 * K * a * gK * gK + 4.0 * K * a * cothK**2 * gK
+    dS_tail = -(K / a) * gK - coth_minus_1 / a**2 + 0.5 * p - dp / 12.0
+    sinh_a = math.sqrt(h * (2.0 + h))
+    return 4.0 * (1.0 + h) * (S_head + S_tail) + 2.0 * sinh_a * (dS_head + dS_tail)
+
+
+def wall_added_mass_slope(gap_over_radius):
+    """``dC/d(zeta/R)`` of :func:`wall_added_mass_coefficient` (negative: the added mass
+    grows as the gap closes; ``~ -sqrt(2) (zeta/R)^(-1/2)`` near contact, where
+    ``C ~ C_CONTACT - 2 sqrt(2 zeta/R)``; ``-inf`` at it), for the
+    ``(1/2) m_a' V^2`` force of a body whose added mass changes along its path."""
+    h = checked_array("gap_over_radius", gap_over_radius, low=0.0, low_open=False)
+    return scalar_or_array(np.vectorize(_slope, otypes=[float])(h))
 
 
 def wall_added_mass_coefficient(gap_over_radius):

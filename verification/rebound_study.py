@@ -153,6 +153,8 @@ class Run:
     mstar: float = math.nan  # (rho_p + rho_f) pi R^2 of the scene
     V_gap_1R: float = math.nan  # velocity where the gap first closes to R (signed)
     V_gap_0p1R: float = math.nan  # ... and to 0.1 R: the start of the thin film
+    plateau: bool = False  # V_t is a plateau (else the seed's "maximum velocity before the
+    # cylinder starts to decelerate": core.diagnostics)
 
     @property
     def ok(self) -> bool:
@@ -204,7 +206,8 @@ def make_run(scene: Any, res: Mapping[str, Any], info: Mapping[str, Any]) -> Run
         mstar=float(dimensionless.added_mass_per_length(scene.body.density,
                                                         scene.fluid.density,
                                                         scene.body.radius)),
-        V_gap_1R=_f(res.get("V_gap_1R")), V_gap_0p1R=_f(res.get("V_gap_0p1R")))
+        V_gap_1R=_f(res.get("V_gap_1R")), V_gap_0p1R=_f(res.get("V_gap_0p1R")),
+        plateau=bool(res.get("plateau", False)))
 
 
 def runs_of(scenes: Sequence[Any], ctx: Any = None, desc: str = "rebound") -> list[Run]:

@@ -1,0 +1,368 @@
+"""Case ``density-ratio``: where the seed's quasi-steady approach model holds, and the
+unsteady force balance it says is missing.
+
+Problem. The rigid rebound (``alpha = 1``, ``eta = 0.01``; also ``eta = 0.1`` in the full
+tier) of the seed's scene (disc R = 1 mm, release height and grid of the tier's preset:
+``scenes/seed-rebound-quick.toml``, 30 R; ``scenes/seed-rebound.toml``, the seed's 90 R) at
+density ratios ``rho_p/rho_f`` in {8, 27, 80} (the seed's 8 and two heavier bodies), St
+varied through the viscosity as the seed does (``fluid.target_stokes``; the St the DNS
+reached, from its measured V_t, is the one used). At a given St the fluid's share of the
+inertia ``rho_f/rho*`` and the Reynolds number ``Re = 9 St/(rho_p/rho_f + 1)`` both fall as
+the density ratio grows: an approach deficit that comes from fluid inertia must fade with
+them. Each run says whether its V_t is a plateau (else the seed's "maximum velocity before
+the cylinder starts to decelerate").
+
+References.
+
+* The seed's approach model [Vc_Vt] ``V_c/V_t = 1 - St_c/St``, [Stc] ``St_c = 8/(3 sqrt 2)
+  eta^(-1/2)`` (``e_RB``, its [e_RB], for a lossless contact), and its restitution with the
+  measured contact time [e_general] ``e = (1 - St_c/St) exp(-lambda t_c/2 m*)``,
+  ``lambda = (6/sqrt 2) pi mu eta^(-3/2)`` (``theory.seed``).
+* ``e_AM``: the seed's approach plus the wall's potential-flow added mass
+  (``theory.added_mass.approach_vc_over_vt``, as in ``rebound-st-sweep``'s T-REB-4).
+* The unsteady force balance of ``theory.approach`` (no parameter fitted to the rebound
+  DNS): Jeffrey & Onishi's exact wall resistance, the wall's added mass with its
+  ``(1/2) m_a' u^2`` term, the apparent weight and the far drag scaled to the run's own V_t,
+  released from rest at the scene's height; each term switched on in turn (T-DR-2), and
+  ``e`` from it times the seed's contact part with the measured ``t_c``.
+
+Checks (issue 16's restatement of the rigid-contact criterion; ``rebound-st-sweep`` keeps
+``max_dev_e_rb_rigid`` as a reported metric).
+
+* ``quasi_steady_dev``: at ``rho_p/rho_f = 80``, ``|V_c/V_t - (1 - St_c/St)| <= 0.03`` for
+  every rigid run with ``St >= 4 St_c`` (the seed's model in its own quasi-steady regime).
+* ``e_rb_upper_bound``: at the seed's density ratio 8, ``e <= e_RB + 0.02`` for the rigid
+  runs with ``St >= 3 St_c`` (the seed's "upper bound"); the other ratios reported.
+* ``deficit_scaling``: the large-St approach deficit ``(1 - St_c/St) - V_c/V_t`` (mean over
+  ``St >= 10 St_c``) at density ratio 80 is at most a fifth of that at 8, in magnitude.
+* ``model_max_dev_vc``: the unsteady model's ``|V_c/V_t - DNS|`` <= 0.02 over every rigid run
+  with ``St >= 2 St_c`` at all three density ratios (a criterion of the full tier, where the
+  film is resolved as the seed resolves it; reported in the quick tier).
+
+Fit (reported): the approach deficit against the fluid's share of the inertia and the
+viscous time scale, ``deficit = A rho_f/rho* - B/St`` (and with an ``ln Re`` term), least
+squares over the runs with ``St >= 2 St_c``, with every residual. Figures: ``V_c/V_t`` and
+``e`` against St per density ratio (DNS, e_RB, e_AM, the unsteady model), the regime map in
+``(St, rho_p/rho_f)`` where the seed's approach model is within 0.03 of the DNS.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from theory import seed as M
+from theory.added_mass import approach_vc_over_vt as e_am_approach
+from theory.approach import FULL_TERMS, SEED_TERMS, ApproachTerms, Settling, approach
+from verification import rebound_study as RS
+from verification.case import register
+
+RIGID_ALPHA = 1.0
+RATIOS = [8.0, 27.0, 80.0]
+PARAMS = {
+    # ratio 8's points are rebound-st-sweep's rigid eta = 0.01 ones (cached) and a few more
+    "quick": {"base": "quick", "etas": [0.01],
+              "points": {8.0: [1.25, 2.5, 4.0, 6.0, 10.0, 26.5],
+                         27.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5],
+                         80.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0]},
+              "model_criterion": False},
+    "full": {"base": "full", "etas": [0.01, 0.1],
+             "points": {8.0: [1.25, 2.0, 4.0, 6.0, 10.0, 15.0, 26.5],
+                        27.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0],
+                        80.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0]},
+             "model_criterion": True},
+}
+QUASI_STEADY_TOL, QUASI_STEADY_MIN = 0.03, 4.0  # |dev| <= 0.03 for St >= 4 St_c
+UPPER_BOUND_TOL, UPPER_BOUND_MIN = 0.02, 3.0  # e <= e_RB + 0.02 for St >= 3 St_c
+DEFICIT_MIN, DEFICIT_FACTOR = 10.0, 5.0  # mean over St >= 10 St_c; 80's <= 8's / 5
+MODEL_TOL, MODEL_MIN = 0.02, 2.0  # |model - DNS| <= 0.02 for St >= 2 St_c
+REGIME_TOL = 0.03  # the regime map: |V_c/V_t - (1 - St_c/St)| within this
+
+# the terms switched on one after the other (T-DR-2): what each contributes
+VARIANTS = {
+    "seed": SEED_TERMS,
+    "+JO": ApproachTerms(drag="balanced", wall="jeffrey-onishi", added_mass=False),
+    "+AM": ApproachTerms(drag="balanced", wall="jeffrey-onishi", added_mass=True),
+    "full": FULL_TERMS,
+}
+
+
+@register("density-ratio",
+          title="Density ratio: the seed's quasi-steady approach model and the unsteady "
+                "force balance",
+          reference="Seed (Aguilar-Corona et al.): V_c/V_t = 1 - St_c/St (eq. Vc_Vt), "
+                    "e_RB, e = (1 - St_c/St) exp(-lambda t_c/2m*); Jeffrey & Onishi (1981) "
+                    "wall resistance; the wall's potential-flow added mass",
+          params=PARAMS, headline="deficit_ratio_80_over_8",
+          tolerances={**RS.COST_TOLERANCES})
+def run(ctx):
+    p = ctx.params
+    base = RS.base_scene(p["base"])
+    scenes = [RS.st_scene(base, k * float(M.critical_stokes(eta)), eta, RIGID_ALPHA,
+                          **{"body.density": ratio * base.fluid.density})
+              for eta in p["etas"] for ratio, ks in sorted(p["points"].items()) for k in ks]
+    runs = RS.runs_of(scenes, ctx, "density-ratio")
+    rows = [_analyse(s, r) for s, r in zip(scenes, runs, strict=True)]
+    good = [w for w in rows if w["ok"]]
+    for w in rows:
+        if not w["ok"]:
+            ctx.note(f"rho_p/rho_f = {w['ratio']:g}, eta {w['eta']:g}, target St "
+                     f"{w['run'].target_st:g}: {w['run'].status_text} - not used")
+    _tables(ctx, rows)
+    _criteria(ctx, good, p)
+    _fits(ctx, good)
+    _figures(ctx, good)
+    ctx.metric("n_runs", len(rows))
+    ctx.metric("n_no_plateau", sum(1 for w in good if not w["run"].plateau))
+    for k, v in RS.cost_summary(runs).items():
+        ctx.metric(f"cost_{k}", v)
+
+
+# --------------------------------------------------------------------------- one run
+
+def _analyse(scene: Any, r: RS.Run) -> dict[str, Any]:
+    """The run's approach and contact parts against every model."""
+    ratio = scene.body.density / scene.fluid.density
+    out: dict[str, Any] = {"run": r, "ratio": ratio, "eta": r.eta,
+                           "ok": r.ok and r.rebounded and math.isfinite(r.Vc_over_Vt)}
+    if not out["ok"]:
+        return out
+    st_c = float(M.critical_stokes(r.eta))
+    out["k"] = r.St / st_c
+    out["rho_f_over_rho_star"] = 1.0 / (ratio + 1.0)
+    out["vc_rb"] = float(M.vc_over_vt(r.St, st_c))  # 1 - St_c/St, 0 below St_c
+    out["deficit"] = out["vc_rb"] - r.Vc_over_Vt
+    # the seed's contact part with the measured contact time: exp(-lambda t_c/2 m*)
+    lam = float(M.lubrication_coefficient(r.mu, r.eta))
+    out["contact_seed"] = float(np.exp(-lam * r.t_c / (2.0 * r.mstar)))
+    out["e_seed_tc"] = out["vc_rb"] * out["contact_seed"]
+    out["vc_am"] = e_am_approach(r.St, r.eta, ratio)
+    b = scene.body
+    settling = Settling(radius=b.radius, rho_p=b.density, rho_f=scene.fluid.density,
+                        mu=r.mu, gravity=scene.fluid.gravity,
+                        half_width=scene.confinement_half_width,
+                        release_gap=b.y - b.radius - scene.domain.y_min, eta=r.eta,
+                        v_t=abs(r.V_t))
+    for name, terms in VARIANTS.items():
+        out[f"vc_{name}"] = approach(settling, terms).vc_over_vt
+    out["model_err"] = out["vc_full"] - r.Vc_over_Vt
+    out["e_model"] = out["vc_full"] * out["contact_seed"]
+    return out
+
+
+# --------------------------------------------------------------------------- tables
+
+def _tables(ctx, rows: list[dict[str, Any]]) -> None:
+    ctx.table("T-DR-1", "Every rigid DNS of the density-ratio study (alpha = 1): the "
+              "approach part V_c/V_t, the contact part -V_r/V_c and e = their product; "
+              "'plateau' says whether V_t is a plateau (else the largest speed before the "
+              "deceleration, the seed's definition then)",
+              ["rho_p/rho_f", "eta", "target St", "St", "Re", "St/St_c", "plateau",
+               "V_t (m/s)", "V_c/V_t", "-V_r/V_c", "e", "t_c V_t/D", "status", "cells",
+               "CPU time (s)", "origin"],
+              [[w["ratio"], w["eta"], w["run"].target_st, w["run"].St, w["run"].Re,
+                w.get("k", math.nan), w["run"].plateau, w["run"].V_t, w["run"].Vc_over_Vt,
+                w["run"].minus_Vr_over_Vc, w["run"].e, w["run"].tc_Vt_over_D,
+                w["run"].status_text, w["run"].cells, w["run"].cpu_time_s, w["run"].origin]
+               for w in rows])
+    good = [w for w in rows if w["ok"]]
+    ctx.table("T-DR-2", "Approach V_c/V_t of each model against the DNS, the terms switched "
+              "on in turn (theory.approach): 'seed' the seed's model from the release height "
+              "(leading-order film, drag = weight, C_M = 1), '+JO' Jeffrey & Onishi's exact "
+              "resistance, '+AM' the wall's added mass with its (1/2) m_a' u^2 term, 'full' "
+              "the apparent weight and far drag from rest (the unsteady model); e_AM the "
+              "seed's model with the added mass from far away; e from the full model times "
+              "the seed's contact part exp(-lambda t_c/2m*) with the measured t_c",
+              ["rho_p/rho_f", "eta", "St", "DNS V_c/V_t", "1 - St_c/St", "deficit",
+               "e_AM approach", "seed", "+JO", "+AM", "full", "full - DNS", "DNS e",
+               "e_RB", "e seed (t_c)", "e model"],
+              [[w["ratio"], w["eta"], w["run"].St, w["run"].Vc_over_Vt, w["vc_rb"],
+                w["deficit"], w["vc_am"], w["vc_seed"], w["vc_+JO"], w["vc_+AM"],
+                w["vc_full"], w["model_err"], w["run"].e, w["vc_rb"], w["e_seed_tc"],
+                w["e_model"]] for w in good])
+    per = []
+    for eta in sorted({w["eta"] for w in good}):
+        for ratio in RATIOS:
+            sel = [w for w in good if w["eta"] == eta and w["ratio"] == ratio
+                   and w["k"] >= MODEL_MIN]
+            if not sel:
+                continue
+            row = [ratio, eta, len(sel)]
+            for key in ("vc_rb", "vc_am", "vc_seed", "vc_+JO", "vc_+AM", "vc_full"):
+                err = np.array([w[key] - w["run"].Vc_over_Vt for w in sel])
+                row += [float(np.max(np.abs(err))), float(np.mean(err))]
+            err_e = np.array([w["e_model"] - w["run"].e for w in sel])
+            err_s = np.array([w["e_seed_tc"] - w["run"].e for w in sel])
+            row += [float(np.max(np.abs(err_s))), float(np.max(np.abs(err_e)))]
+            per.append(row)
+            tag = f"r{ratio:g}_eta{eta:g}"
+            ctx.metric(f"model_max_dev_vc_{tag}", row[13])
+            ctx.metric(f"seed_max_dev_vc_{tag}", row[3])
+    cols = ["rho_p/rho_f", "eta", "runs (St >= 2 St_c)"]
+    for name in ("1 - St_c/St", "e_AM", "seed (release)", "+JO", "+AM", "full model"):
+        cols += [f"{name} max |err|", f"{name} mean err"]
+    cols += ["e seed (t_c) max |err|", "e model max |err|"]
+    ctx.table("T-DR-3", "Each model's error in V_c/V_t per density ratio (runs with "
+              "St >= 2 St_c; err = model - DNS), and in e (the seed's e with the measured "
+              "contact time, and the full model's)", cols, per)
+
+
+# --------------------------------------------------------------------------- criteria
+
+def _sel(good, ratio: float, k_min: float, eta: float = 0.01):
+    return [w for w in good if w["ratio"] == ratio and w["eta"] == eta and w["k"] >= k_min]
+
+
+def _criteria(ctx, good: list[dict[str, Any]], p: dict[str, Any]) -> None:
+    qs = _sel(good, 80.0, QUASI_STEADY_MIN)
+    dev = max((abs(w["deficit"]) for w in qs), default=math.nan)
+    ctx.check("quasi_steady_dev", dev, "<=", QUASI_STEADY_TOL)
+    e_dev = max((abs(w["run"].e - w["e_seed_tc"]) for w in qs), default=math.nan)
+    ctx.metric("quasi_steady_e_vs_seed_tc", e_dev)
+    ctx.note(f"rho_p/rho_f = 80, St >= {QUASI_STEADY_MIN:g} St_c ({len(qs)} runs): largest "
+             f"|V_c/V_t - (1 - St_c/St)| = {dev:.4f}; e against the seed's e with the "
+             f"measured contact time: largest |difference| {e_dev:.4f}")
+
+    for ratio in RATIOS:
+        sel = _sel(good, ratio, UPPER_BOUND_MIN)
+        excess = max((w["run"].e - w["vc_rb"] for w in sel), default=math.nan)
+        name = f"e_minus_e_rb_max_r{ratio:g}"
+        if ratio == 8.0:
+            ctx.check("e_rb_upper_bound", excess, "<=", UPPER_BOUND_TOL)
+        ctx.metric(name, excess)
+
+    means = {}
+    for ratio in RATIOS:
+        sel = _sel(good, ratio, DEFICIT_MIN)
+        means[ratio] = float(np.mean([w["deficit"] for w in sel])) if sel else math.nan
+        ctx.metric(f"deficit_mean_r{ratio:g}", means[ratio])
+        ctx.metric(f"deficit_runs_r{ratio:g}", len(sel))
+    ratio_80_8 = abs(means[80.0]) / means[8.0] if means[8.0] > 0 else math.nan
+    ctx.metric("deficit_ratio_80_over_8", ratio_80_8)
+    ctx.check("deficit_scaling", ratio_80_8, "<=", 1.0 / DEFICIT_FACTOR)
+    ctx.note(f"large-St approach deficit (mean over St >= {DEFICIT_MIN:g} St_c): "
+             + ", ".join(f"{means[r]:+.4f} at rho_p/rho_f = {r:g}" for r in RATIOS))
+
+    sel = [w for w in good if w["k"] >= MODEL_MIN]
+    worst = max(sel, key=lambda w: abs(w["model_err"]), default=None)
+    dev_m = abs(worst["model_err"]) if worst else math.nan
+    if p["model_criterion"]:
+        ctx.check("model_max_dev_vc", dev_m, "<=", MODEL_TOL)
+    else:
+        ctx.metric("model_max_dev_vc", dev_m)
+    if worst is not None:
+        ctx.note(f"unsteady model, St >= {MODEL_MIN:g} St_c ({len(sel)} runs): largest "
+                 f"|V_c/V_t - DNS| = {dev_m:.4f} at rho_p/rho_f = {worst['ratio']:g}, eta "
+                 f"{worst['eta']:g}, St = {worst['run'].St:.4g}"
+                 + ("" if p["model_criterion"] else " (reported; a criterion of the full "
+                    "tier, whose grid resolves the film as the seed's does)"))
+
+
+# --------------------------------------------------------------------------- fits
+
+FIT_FORMS = {
+    "A rho_f/rho* - B/St": lambda w: [w["rho_f_over_rho_star"], -1.0 / w["run"].St],
+    "A rho_f/rho* + C rho_f/rho* ln Re - B/St":
+        lambda w: [w["rho_f_over_rho_star"],
+                   w["rho_f_over_rho_star"] * math.log(w["run"].Re), -1.0 / w["run"].St],
+}
+
+
+def _fits(ctx, good: list[dict[str, Any]]) -> None:
+    sel = [w for w in good if w["k"] >= MODEL_MIN and w["eta"] == 0.01]
+    if len(sel) < 4:
+        ctx.note("too few runs with St >= 2 St_c for the deficit fit")
+        return
+    y = np.array([w["deficit"] for w in sel])
+    summary, resid_rows = [], {}
+    for name, features in FIT_FORMS.items():
+        X = np.array([features(w) for w in sel])
+        coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+        res = y - X @ coef
+        summary.append([name, *[float(c) for c in coef], *([math.nan] * (3 - len(coef))),
+                        float(np.sqrt(np.mean(res**2))), float(np.max(np.abs(res))), len(y)])
+        resid_rows[name] = res
+    ctx.table("T-DR-4", "Fits of the approach deficit (1 - St_c/St) - V_c/V_t, eta = 0.01, "
+              "runs with St >= 2 St_c: coefficients (A, then C or B, then B), RMS and largest "
+              "residual",
+              ["form", "coef 1", "coef 2", "coef 3", "RMS residual", "max |residual|", "runs"],
+              summary)
+    names = list(FIT_FORMS)
+    ctx.table("T-DR-5", "The deficit fits' residuals, run by run (deficit - fit)",
+              ["rho_p/rho_f", "St", "Re", "rho_f/rho*", "deficit", *names],
+              [[w["ratio"], w["run"].St, w["run"].Re, w["rho_f_over_rho_star"], w["deficit"],
+                *[float(resid_rows[n][i]) for n in names]] for i, w in enumerate(sel)])
+    A, B = summary[0][1], summary[0][2]
+    ctx.metric("fit_A", A)
+    ctx.metric("fit_B", B)
+    ctx.metric("fit_rms", summary[0][4])
+    ctx.metric("fit_max_residual", summary[0][5])
+    ctx.note(f"deficit = {A:.3f} rho_f/rho* - {B:.3f}/St over {len(y)} runs: RMS residual "
+             f"{summary[0][4]:.4f}, largest {summary[0][5]:.4f}; the first term is the "
+             "fluid's inertia (its share of the total), the second the viscous time scale "
+             "(the weight pushes on while the drag falls with the speed)")
+
+
+# --------------------------------------------------------------------------- figures
+
+def _figures(ctx, good: list[dict[str, Any]]) -> None:
+    import matplotlib.pyplot as plt
+
+    for eta in sorted({w["eta"] for w in good}):
+        st_c = float(M.critical_stokes(eta))
+        tag = "" if eta == 0.01 else f"_eta{eta:g}"
+        for what, key, dns in (("vc", "vc_full", lambda w: w["run"].Vc_over_Vt),
+                               ("e", "e_model", lambda w: w["run"].e)):
+            fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
+            for ax, ratio in zip(axes, RATIOS, strict=True):
+                sel = sorted((w for w in good if w["ratio"] == ratio and w["eta"] == eta),
+                             key=lambda w: w["run"].St)
+                if not sel:
+                    ax.set_visible(False)
+                    continue
+                st = np.array([w["run"].St for w in sel])
+                grid = RS.st_grid(max(st_c, 0.8 * st.min()), 1.2 * st.max())
+                ax.plot(grid, M.e_RB(grid, st_c), "k--", lw=1, label="1 - St_c/St (e_RB)")
+                ax.plot(st, [w["vc_am"] * (w["contact_seed"] if what == "e" else 1.0)
+                             for w in sel], ":", color="tab:purple", label="e_AM")
+                ax.plot(st, [w[key] for w in sel], "-", color="tab:orange",
+                        label="unsteady model")
+                ax.plot(st, [dns(w) for w in sel], "o", color="tab:blue", label="DNS")
+                ax.set_xscale("log")
+                ax.set_title(f"rho_p/rho_f = {ratio:g}")
+                ax.set_xlabel("St")
+                RS.plain_log_ticks(ax)
+            axes[0].set_ylabel("V_c/V_t" if what == "vc" else "e")
+            axes[0].legend(fontsize=8)
+            fig.suptitle(f"{'Approach V_c/V_t' if what == 'vc' else 'Restitution e'} against "
+                         f"St, eta = {eta:g}")
+            ctx.figure(f"density_ratio_{what}{tag}", fig)
+
+    sel = [w for w in good if w["eta"] == 0.01]
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    inside = [w for w in sel if abs(w["deficit"]) <= REGIME_TOL]
+    outside = [w for w in sel if abs(w["deficit"]) > REGIME_TOL]
+    for group, style, label in ((inside, "o", f"|dev| <= {REGIME_TOL:g}"),
+                                (outside, "x", f"|dev| > {REGIME_TOL:g}")):
+        ax.plot([w["run"].St for w in group], [w["ratio"] for w in group], style,
+                color="tab:green" if group is inside else "tab:red", label=label)
+    if len(sel) >= 4:
+        X = np.array([FIT_FORMS["A rho_f/rho* - B/St"](w) for w in sel])
+        coef, *_ = np.linalg.lstsq(X, np.array([w["deficit"] for w in sel]), rcond=None)
+        S, R = np.meshgrid(np.geomspace(18.0, 1000.0, 200), np.geomspace(5.0, 150.0, 200))
+        D = coef[0] / (R + 1.0) - coef[1] / S
+        cs = ax.contour(S, R, D, levels=[-REGIME_TOL, REGIME_TOL], colors="gray",
+                        linestyles="--")
+        ax.clabel(cs, fmt={-REGIME_TOL: f"-{REGIME_TOL:g}", REGIME_TOL: f"+{REGIME_TOL:g}"},
+                  fontsize=8)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("St")
+    ax.set_ylabel("rho_p/rho_f")
+    ax.set_title("Where 1 - St_c/St is within 0.03 of the DNS (eta = 0.01);\n"
+                 "dashed: the fitted deficit at +-0.03")
+    ax.legend(fontsize=8)
+    RS.plain_log_ticks(ax, "xy")
+    ctx.figure("density_ratio_regime", fig)

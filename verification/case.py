@@ -1,13 +1,17 @@
 """What a verification case is: a registered function that runs itself and returns a record.
 
-Each case lives in one file of ``verification/cases/``. It declares its id, title, the
-reference it is checked against, and the parameters of each tier; its ``run`` function
-receives a :class:`CaseContext` and uses it to write tables and figures and to check
-acceptance criteria. Whatever the case measured goes into ``ctx.metrics``; every check goes
-into ``ctx.criteria``; the record's verdict is the conjunction of its checks. A measure of
-the machine rather than of the physics (a wall or CPU time, a time per step) is recorded
-with ``ctx.timing`` (or named in ``register(..., timings=...)``): the report's diff lists
-timings apart and never counts them as moved results.
+Each case lives in one file of ``verification/cases/`` (:func:`discover` imports them all)
+whose docstring states the problem, the reference (formula and original source) and the
+check (criteria and thresholds); ``verification/CASES.md`` is the matrix of all of them.
+The file registers one function, named ``run`` in every case, with :func:`register` (id,
+title, reference, the parameters of each tier, headline, tolerances). ``run`` receives a
+:class:`CaseContext` and uses it to write tables and figures and to check acceptance
+criteria. Whatever the case measured goes into ``ctx.metrics``; every check goes into
+``ctx.criteria``; the record's verdict is the conjunction of its checks. A measure of the
+machine rather than of the physics (a wall or CPU time, a time per step) is recorded with
+``ctx.timing`` (or named in ``register(..., timings=...)``): the report's diff lists
+timings apart and never counts them as moved results. Costs and machine figures belong in
+the record (metrics, notes), not in a case's docstring.
 
     @register("poisson-exact", title="...", reference="...",
               params={"quick": {...}, "full": {...}})
@@ -15,6 +19,11 @@ timings apart and never counts them as moved results.
         ...
         ctx.metric("max_rel_residual", r)
         ctx.check("max_rel_residual", r, "<=", 1e-10)
+
+:func:`run_case` (used by ``python -m verification run`` and by the report builder) sets up
+what every case runs in, so that no case does it itself: matplotlib's Agg canvas (figures
+go to files, never to a screen) and, when the tier's parameters have ``numba_threads``, the
+number of threads of the numba kernels (restored afterwards; results do not depend on it).
 """
 
 from __future__ import annotations
@@ -24,7 +33,8 @@ import math
 import operator
 import pkgutil
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -228,6 +238,20 @@ def discover() -> dict[str, Case]:
     return dict(_REGISTRY)
 
 
+@contextmanager
+def case_environment(params: dict[str, Any]) -> Iterator[None]:
+    """What every case runs in: the Agg backend, and ``params["numba_threads"]`` threads for
+    the numba kernels when the case's tier sets it (``core.numba_threads``: the previous
+    count is restored after the case, also when it raises)."""
+    import matplotlib
+
+    from core import numba_threads
+
+    matplotlib.use("Agg")
+    with numba_threads(params.get("numba_threads")):
+        yield
+
+
 def run_case(
     case: Case,
     tier: str,
@@ -235,7 +259,8 @@ def run_case(
     raw_dir: Path | None = None,
     progress: bool = True,
 ) -> dict[str, Any]:
-    """Run one case and return its ``results.json`` record (VERIFICATION.md format).
+    """Run one case in :func:`case_environment` and return its ``results.json`` record (the
+    schema of ``verification/CASES.md``).
 
     A case that raises is recorded as failed with the error as its criterion, so one broken
     case never hides the others.
@@ -251,7 +276,13 @@ def run_case(
     t0 = time.perf_counter()
     error = None
     try:
-        case.run(ctx)
+        with case_environment(ctx.params):
+            case.run(ctx)
+        threads = ctx.params.get("numba_threads")
+        if threads is not None:
+            ctx.note(f"numba kernels ran on {threads} thread(s) (the tier's numba_threads, "
+                     "set by the case runner; the results do not depend on it, the "
+                     "benchmarks measure the speed).")
     except Exception as exc:  # noqa: BLE001 - recorded, not swallowed
         import traceback
 
@@ -278,7 +309,7 @@ def run_case(
         "notes": ctx.notes,
         "params": ctx.params,
         "error": error,
-        # optional fields (not in the VERIFICATION.md schema, which they extend)
+        # optional fields (CASES.md: the record schema's extensions)
         "criteria_passed": dict(ctx.passed_flags),
         "headline": headline,
         "tolerances": case.tolerances,

@@ -1,4 +1,4 @@
-"""Run registered cases of a tier and write ``results.json`` (VERIFICATION.md format)."""
+"""Run registered cases of a tier and write ``results.json`` (schema: verification/CASES.md)."""
 
 from __future__ import annotations
 

@@ -23,24 +23,26 @@ is ``dt = alpha T_H / N_c`` (the driver's contact limit, ``pi sqrt(m/k_n)/N_c``)
 the cut-off (so that the onset falls inside a step), with the initial speed chosen so that
 the exact collision speed is exactly V_c.
 
-Reference (closed form; VERIFICATION.md). Approach: ``m V' = -c V``, so ``V_c = V_0 +
-c x_0/m`` at the onset time ``t_on = (m/c) ln(V_0/V_c)``. Contact: ``m x'' + c x' + k x =
-0``, ``x(0) = 0``, ``x'(0) = -V_c``, ``gamma = c/2m``, ``omega_d = sqrt(k/m - gamma^2)``:
-``x(t) = -(V_c/omega_d) e^(-gamma t) sin(omega_d t)``, contact time ``tau = pi/omega_d``,
-``V_r/V_c = -exp(-gamma tau) = -exp(-c tau/2m)`` (the seed's eq. Vr_Vc0 with ``m* -> m``).
+Reference (closed form of the linear damped oscillator, e.g. Landau & Lifshitz,
+*Mechanics*, section 25; ``verification/CASES.md``). Approach: ``m V' = -c V``, so
+``V_c = V_0 + c x_0/m`` at the onset time ``t_on = (m/c) ln(V_0/V_c)``. Contact:
+``m x'' + c x' + k x = 0``, ``x(0) = 0``, ``x'(0) = -V_c``, ``gamma = c/2m``,
+``omega_d = sqrt(k/m - gamma^2)``: ``x(t) = -(V_c/omega_d) e^(-gamma t) sin(omega_d t)``,
+contact time ``tau = pi/omega_d``, ``V_r/V_c = -exp(-gamma tau) = -exp(-c tau/2m)`` (the
+seed's eq. Vr_Vc0 with ``m* -> m``).
 
 Check. At the default N_c = 40: ``rel_error_vr_vc <= 1e-3`` and
 ``rel_error_contact_time <= 1e-3``; the order of both errors in dt (fitted over the finest
-three N_c, ``verification.convergence``) ``>= 1.9``. The body integrator is exact for a
-force constant over a step (closed-form free flight and oscillator, events located inside
-the step), so the only error is that of holding the damper force constant over a step:
-this is shown by the dry contact (``c_d = 0``: ``V_r = -V_c`` and ``t_c = alpha T_H`` to
-round-off, metric ``dry_max_rel_error <= 1e-12``) and by a contact under a constant force
-(``const_force_max_rel_error <= 1e-12``), over random (V_c, alpha, E, N_c), measured with
-the contact threshold at the origin; with the wall at y = 0 (the DNS's coordinates) the
-positions' own round-off ``eps (1 + eta) R/(V_c tau)`` adds up to ~1e-11, reported. An
-explicit coupling (``F = -c_d V^n``, no predictor) is run alongside to show what the
-predictor-corrector buys (first order).
+three N_c, ``verification.convergence.ConvergenceTable``) ``>= 1.9``. The body integrator
+is exact for a force constant over a step (closed-form free flight and oscillator, events
+located inside the step), so the only error is that of holding the damper force constant
+over a step: this is shown by the dry contact (``c_d = 0``: ``V_r = -V_c`` and
+``t_c = alpha T_H`` to round-off, metric ``dry_max_rel_error <= 1e-12``) and by a contact
+under a constant force (``const_force_max_rel_error <= 1e-12``), over random (V_c, alpha,
+E, N_c), measured with the contact threshold at the origin; with the wall at y = 0 (the
+DNS's coordinates) the positions' own round-off ``eps (1 + eta) R/(V_c tau)`` adds to the
+errors, reported. An explicit coupling (``F = -c_d V^n``, no predictor) is run alongside
+to show what the predictor-corrector buys (first order).
 """
 
 from __future__ import annotations
@@ -248,7 +250,7 @@ def dry_and_constant_force(ctx, p) -> None:
     "contact-oscillator",
     title="Spring contact with a linear damper: body integrator and force coupling vs the "
           "closed-form damped oscillator",
-    reference="damped oscillator m x'' + c x' + k x = 0 (closed form; VERIFICATION.md); the "
+    reference="damped oscillator m x'' + c x' + k x = 0 (closed form; verification/CASES.md); the "
               "seed's contact model (eqs. kn, Tc: k_n = m pi^2/(alpha T_H)^2, T_H = "
               "[(m/E)^2 R/(2 V_c)]^(1/5)) and V_r/V_c = -exp(-lambda tau/2m*) (eq. Vr_Vc0), "
               "lambda = (6/sqrt 2) pi mu eta^-3/2 (eq. damp_oscill)",
@@ -263,9 +265,6 @@ def dry_and_constant_force(ctx, p) -> None:
                 "max_error_over_roundoff_scale_wall_coordinates": (1.0, 100.0)},
 )
 def run(ctx):
-    import matplotlib
-
-    matplotlib.use("Agg")
     p = ctx.params
     body = make_body()
     m = body.mass
@@ -283,10 +282,10 @@ def run(ctx):
     for n, r in zip(n_cs, pc, strict=True):
         tab.add_level(1.0 / n, N_c=n, vr_vc=r["err_vr_vc"], t_c=r["err_tc"],
                       v_c=r["err_vc"], t_on=r["err_t_on"])
-    h = [1.0 / n for n in n_cs]
-    fit_vr = fitted_order(h, [r["err_vr_vc"] for r in pc])
-    fit_tc = fitted_order(h, [r["err_tc"] for r in pc])
-    fit_ex = fitted_order(h, [r["err_vr_vc"] for r in res["explicit"]])
+    explicit = ConvergenceTable(h_name="dt/(alpha T_H) = 1/N_c", info=("N_c",))
+    for n, r in zip(n_cs, res["explicit"], strict=True):
+        explicit.add_level(1.0 / n, N_c=n, vr_vc=r["err_vr_vc"])
+    fit_vr, fit_tc, fit_ex = tab.fitted("vr_vc"), tab.fitted("t_c"), explicit.fitted("vr_vc")
     order = min(fit_vr.slope, fit_tc.slope)
     ctx.metric("observed_order", order)
     ctx.metric("observed_order_vr_vc", fit_vr.slope)

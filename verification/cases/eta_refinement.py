@@ -25,12 +25,6 @@ estimates, per eta the estimates and their ratio to the model.
 
 Table T-ETA-1 (and T-ETA-2, every run); figure ``eta_refinement`` (log-log St_c against
 eta with the fit and the seed's ``8/(3 sqrt 2) eta^(-1/2)``).
-
-Cost (measured on the shared 2-core machine). Quick: 15 runs, 5-13 s CPU each (120 s in
-total); 5 of them are ``rebound-st-sweep``'s (cached when it ran first): 112 s wall from
-there at load 4-5. Full: 40 runs at the seed's resolution, 16 of them the sweep's; measured
-123 s CPU at eta = 0.005 (141 658 cells), 262 s at eta = 0.1 (212 112 cells), so about one
-CPU hour for the 24 others.
 """
 
 from __future__ import annotations

@@ -31,11 +31,6 @@ oscillatory).
 Tables: T-GRID-1 (per grid: cells, V_t, V_c, e, t_c, wall time; then order, extrapolated
 value and GCI per quantity), T-GRID-2 (the whole GCI record of every quantity). Figure
 ``grid_refinement_rebound``.
-
-Cost (measured on the shared 2-core machine). Quick: 6 384 / 13 545 / 35 250 cells,
-~540 / 910 / 1 720 steps, 1.6 / 3.7 / 21 s CPU (about 1.5 min wall at load 4-5). Full:
-63 x 778 / 94 x 1500 / 149 x 2939 cells, 3 935 / ~8 000 / 16 218 steps, 22 / 115-150 /
-985 s CPU (the finest level 31 min wall at load 3-5, 375 MB resident).
 """
 
 from __future__ import annotations

@@ -21,8 +21,8 @@ resolution, 30 cells per diameter and 20 across ``eta R``, and a 15 R release).
 Reference of the runs. Unless a sub-case says otherwise, the same scene with the time step
 halved everywhere (advective and body CFL halved, twice the steps per contact). A run is
 *accurate* when ``V_t`` is within 2 % and ``e`` within 5 % of that reference (tolerances
-fixed before the runs; they are larger than the dt-halving differences of the seed scene at
-``rho_p/rho_f = 8``, about 0.3 % and 2 %).
+fixed before the runs, above the dt-halving differences of the seed scene at
+``rho_p/rho_f = 8``, which T-HARD-2 reports).
 
 Sub-cases.
 
@@ -91,13 +91,9 @@ Tables. T-HARD-1 (sub-case, expectation, outcome, message (shortened), error, wa
 steps); T-HARD-2 (density ratios: St, Re, V_t and e with their errors against dt/2, V_t over
 the drag estimate, added mass at the largest compression); T-HARD-3 (force oscillations of
 every run that reaches a contact). Figure ``hard_cases_density_ratio``: ``F_h/W`` and
-``V/|V_t|`` against the gap for the density ratios.
-
-Cost. The 22 runs of the quick tier go through :func:`verification.sweep.run_sweep` (2 local
-single-threaded workers, cached by scene hash and by this module's source): about 25 000
-steps, ~2 minutes of CPU, 1 minute of wall time on two idle cores, 3-4 minutes when the
-machine is shared. The full tier (seed resolution, ~3x the cells and ~2x the steps per run)
-costs roughly ten times that.
+``V/|V_t|`` against the gap for the density ratios. Every run goes through
+:func:`verification.sweep.run_sweep` (local single-threaded workers, cached); the record
+gives the runs' wall and CPU times.
 """
 
 from __future__ import annotations
@@ -828,9 +824,6 @@ def _evaluate(ctx, p, base, recs, cpu) -> None:
 
 
 def _figure(ctx, ratio_rows) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))

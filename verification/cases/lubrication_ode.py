@@ -353,9 +353,6 @@ def _restitution_study(ctx, p):
                 "max_abs_error_zeta0_1e8R": (1.0, 1e-8)},
 )
 def run(ctx):
-    import matplotlib
-
-    matplotlib.use("Agg")
     p = ctx.params
     st_over, closed, ode_R, curves, eta = _approach_study(ctx, p)
     _approach_figure(ctx, st_over, closed, ode_R, curves, eta)

@@ -5,7 +5,8 @@ no-slip walls at ``x = 1``, ``y = 0``, ``y = 1``, ``nu = 0.05``, driven by the b
 that makes the manufactured fields below exact (derived with sympy,
 ``verification/mms.py``), from ``t = 0`` to ``T = 0.5``.
 
-Manufactured solution (VERIFICATION.md)::
+Manufactured solution (method of manufactured solutions, Roache, J. Fluids Eng. 124, 2002;
+these fields were built for this case, ``verification/CASES.md``)::
 
     psi = A x (1 - x^2)^2 y^2 (1 - y)^2 g(t),   u = psi_y,  v = -psi_x,   A = 16
     p   = cos(pi x / 2) sin(pi y) g(t),          g(t) = 1 + sin(2 pi t) / 2
@@ -29,8 +30,8 @@ Reference and checks. Errors in the max norm on the unknowns at ``T``: ``u``, ``
 against the exact fields at ``T``; the pressure (kinematic, staggered in time) against the
 exact ``p(T - dt/2)``, both with their area-weighted means removed (pressure is defined up to
 a constant). ``observed_order_u``, ``observed_order_v`` (fitted over the finest three
-levels) >= 1.9, ``observed_order_p`` >= 1.5 (the incremental projection's pressure is
-formally less accurate near walls; here it turns out second order too).
+levels, ``verification.convergence.ConvergenceTable``) >= 1.9, ``observed_order_p`` >= 1.5
+(the incremental projection's pressure is formally less accurate near walls).
 
 GCI (Celik et al. 2008, ``verification.convergence.gci``) on the finest three grids for
 three functionals with exact values: the kinetic energy, the volume flux through the
@@ -49,12 +50,11 @@ import time
 import numpy as np
 import sympy as sp
 
-from core import numba_threads
 from core.boundaries import Boundaries
 from core.fluid import FluidSolver, FluidState
 from core.grid import Axis, Grid
 from verification.case import register
-from verification.convergence import convergence_figure, fitted_order, gci, pairwise_orders
+from verification.convergence import ConvergenceTable, convergence_figure, gci
 from verification.mms import ManufacturedSolution, from_stream_function
 
 PARAMS = {
@@ -183,8 +183,6 @@ def run_level(ms: ManufacturedSolution, n: int, P: dict) -> dict:
     }
 
 
-
-
 @register(
     "mms-walls",
     title="Manufactured flow with no-slip walls, a symmetry plane and stretching",
@@ -195,14 +193,7 @@ def run_level(ms: ManufacturedSolution, n: int, P: dict) -> dict:
     tolerances={"observed_order_u": (0.01, 0.0), "observed_order_v": (0.01, 0.0),
                 "observed_order_p": (0.01, 0.0)},
 )
-def run_case(ctx):
-    with numba_threads(ctx.params.get("numba_threads")):
-        _body(ctx)
-    ctx.note(f"numba kernels ran on {ctx.params.get('numba_threads')} thread(s) "
-             "(accuracy case; see numba_threads in this file and the benchmarks for speed).")
-
-
-def _body(ctx):
+def run(ctx):
     P = ctx.params
     ms = manufactured(P["amplitude"])
     bcs = boundary_conditions_hold(ms)
@@ -210,13 +201,16 @@ def _body(ctx):
                    "the manufactured fields satisfy " + "; ".join(
                        f"{k} ({'yes' if ok else 'NO'})" for k, ok in bcs.items()))
     levels = [run_level(ms, n, P) for n in P["levels"]]
-    h = [lv["h"] for lv in levels]
-    rates = {q: pairwise_orders(h, [lv[f"e_{q}"] for lv in levels]) for q in "uvp"}
+    tab = ConvergenceTable(h_name="h (max width)", info=("n",))
+    for lv in levels:
+        tab.add_level(lv["h"], n=lv["n"], u=lv["e_u"], v=lv["e_v"], p=lv["e_p"])
+    h = tab.h
+    rates = {q: tab.rates(q) for q in "uvp"}
     rows = []
     for i, lv in enumerate(levels):
         row = [lv["n"], lv["h"], lv["ratio"], lv["dt"], lv["steps"], lv["cfl"]]
         for q in "uvp":
-            row += [lv[f"e_{q}"], "-" if i == 0 else f"{rates[q][i - 1]:.3f}"]
+            row += [lv[f"e_{q}"], "-" if i == 0 else f"{rates[q][i]:.3f}"]
         row += [lv["div"], lv["wall"]]
         rows.append(row)
     ctx.table("T-MMS-1", f"Manufactured solution, walls + symmetry plane, stretched grid, "
@@ -225,7 +219,7 @@ def _body(ctx):
                "rate u", "error v", "rate v", "error p (mean removed)", "rate p",
                "max |Du|", "wall [s]"], rows, float_format="{:.4g}")
     for q in "uvp":
-        fit = fitted_order(h, [lv[f"e_{q}"] for lv in levels])
+        fit = tab.fitted(q)
         ctx.metric(f"observed_order_{q}", fit.slope)
         ctx.metric(f"finest_error_{q}", levels[-1][f"e_{q}"])
         ctx.check(f"observed_order_{q}", fit.slope, ">=", 1.5 if q == "p" else 1.9)
@@ -263,7 +257,7 @@ def _body(ctx):
     ctx.note("Time step dt = 0.25/n is refined with h, so the observed orders are those of "
              "the combined space-time error; the temporal order alone is shown by "
              "taylor-green-time.")
-    fig = convergence_figure(h, {q: [lv[f"e_{q}"] for lv in levels] for q in "uvp"},
+    fig = convergence_figure(h, tab.errors,
                              title="mms-walls: max-norm errors", xlabel="h (largest cell width)",
                              ylabel="max error")
     ctx.figure("mms_walls", fig)

@@ -33,17 +33,17 @@ Checks.
   (``gamma_k = k eps / (1 - k eps)``, ``k`` = nonzeros per row + 1). ``|| |G| v ||_inf`` is
   estimated with Higham's block 1-norm estimator (``scipy.sparse.linalg.onenormest``, t=4) on
   ``(G diag(v))^T = diag(v) W G W^-1`` (``A = W^-1 S``, ``S`` symmetric, ``W`` the cell
-  areas) for systems above 1200 unknowns (the seed grid); the estimate is a lower bound,
-  measured within 8% of the exact value on small systems. Up to 1200 unknowns ``|G|`` is
+  areas) for systems above 1200 unknowns (the seed grid); the estimate is a lower bound
+  (Higham & Tisseur, SIAM J. Matrix Anal. Appl. 21, 2000). Up to 1200 unknowns ``|G|`` is
   computed exactly from a dense (bordered, when singular) inverse. Check:
-  ``rel_err / bound <= 1`` for every system; the bound is tight for well-conditioned
-  Helmholtz systems (ratios up to ~0.9), loose where the rounding term dominates. The
-  normwise ``kappa_inf = ||A||_inf ||G||_inf`` and Skeel's
-  ``cond(A, x) = || |G||A||x| ||_inf / ||x||_inf`` are tabulated with ``error / (cond eps)``.
-  On the seed grid's singular Poisson problem ``kappa_inf`` is about 2e10 (``kappa eps`` ~
-  5e-6) but ``cond(A, x)`` a few 1e6: the forward error FD vs splu is below
-  ``cond(A, x) eps`` (~1e-9); FD against ``x_true`` is more accurate than splu (which pins
-  one unknown to fix the null space).
+  ``rel_err / bound <= 1`` for every system (the bound is tight where the residuals
+  dominate, loose where the rounding term does). The normwise
+  ``kappa_inf = ||A||_inf ||G||_inf`` and Skeel's
+  ``cond(A, x) = || |G||A||x| ||_inf / ||x||_inf`` are tabulated with ``error / (cond eps)``
+  (on the seed grid's singular Poisson problem ``kappa_inf`` pairs the wall cells' 1/h^2
+  rows with the domain-sized inverse and overstates the error; ``cond(A, x)`` is the
+  relevant one, the record's notes give both); FD is also compared with ``x_true`` (splu
+  pins one unknown to fix the null space, FD removes the mean).
 - Divergence after a projection on the seed grid, relative to the local cell size:
   ``rel_div = max_ij |(D u)_ij| min(dx_i, dy_j) / max(||u||_inf, ||v||_inf)`` (the
   divergence in units of velocity per cell size; ``eps`` is the round-off floor for
@@ -67,7 +67,6 @@ import time
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from core import numba_threads
 from core import operators as ops
 from core.boundaries import Boundaries
 from core.elliptic import FastDiagonalization, SpluSolver, backward_error
@@ -305,8 +304,6 @@ def divergence_study(grid: Grid) -> list[dict]:
 # --- the case ---------------------------------------------------------------------------
 
 
-
-
 @register(
     "poisson-exact",
     title="Separable direct solver is exact on stretched grids, every BC mix",
@@ -319,13 +316,6 @@ def divergence_study(grid: Grid) -> list[dict]:
                 "max_rel_div_after_step": (10.0, 1e-15)},
 )
 def run(ctx):
-    with numba_threads(ctx.params.get("numba_threads")):
-        _body(ctx)
-    ctx.note(f"numba kernels ran on {ctx.params.get('numba_threads')} thread(s) "
-             "(accuracy case; see numba_threads in this file and the benchmarks for speed).")
-
-
-def _body(ctx):
     P = ctx.params
     rng = np.random.default_rng(P["rng_seed"])
     records: list[dict] = []

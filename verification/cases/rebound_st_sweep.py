@@ -66,17 +66,6 @@ Tables: T-REB-1 (every run), T-REB-2 (St_c estimates vs the seed's model), T-REB
 Figures:
 ``reb_vc_vt`` (Fig. 8a), ``reb_vr_vc`` (Fig. 8b), ``reb_e_eta`` (Fig. 9a), ``reb_e_alpha``
 (Fig. 9b), ``reb_contact_time`` (Fig. 10b).
-
-Cost (measured on the shared 2-core machine, core of 2026-12-13; the record's notes give
-each run's CPU time). Quick tier: 18 runs of 5-13 s CPU (137 s in total), plus, when a
-St_c misses its 15 %, the 3 grid-study levels (26 s CPU, then cached for
-``grid-refinement-rebound``): 343 s wall from a cold cache at load 4-5. Full tier: 65 runs at
-the seed's resolution, 100-170 s CPU each at eta = 0.01 (141 000 cells, 6 500-9 200 steps),
-more at eta = 0.1 (wider neck band: 144 x 1473 cells): about 3 CPU hours, i.e. ~1.5 h on 2
-idle cores, 4-6 h on this shared machine, or the slowest run (~5-10 min) on 65 dask
-workers. T-REB-5 adds 5 runs of the worst point: quick 1.4 / 4.3 / 20 s CPU on the three
-grids and 7.7 / 15 s at dt / 2, dt / 4; full (St ~ 333) 15 / 86 / 737 s and 166 / ~330 s,
-about 12 min on top when the finest grid runs beside the sweep.
 """
 
 from __future__ import annotations
@@ -228,7 +217,7 @@ def run(ctx):
         ctx.check("max_dev_e_rb_rigid", math.nan, "<=", E_RB_TOL)
     in_range = [d for d, r in devs_seed if r.St <= SEED_ST_MAX]
     ctx.metric("max_dev_e_rb_rigid_st_le_100", max(in_range) if in_range else math.nan)
-    _approach_split(ctx, ok, est)
+    approach_split(ctx, ok, est)
     rho = base.body.density / base.fluid.density
     _added_mass_model(ctx, ok, est, rho)
     if devs_seed:
@@ -368,7 +357,7 @@ def film_loss_lubrication(St: float, eta: float, zeta0: float = FILM_GAP) -> flo
     return O.critical_stokes_effective(eta, zeta0) / St
 
 
-def _approach_split(ctx, ok, est):
+def approach_split(ctx, ok, est):
     """T-REB-3: where the approach loses its velocity: outside the film (V_t to 0.1 R) and
     in it (0.1 R to eta R), the latter against the lubrication force alone."""
     rows, ratios, outer = [], [], []

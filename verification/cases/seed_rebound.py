@@ -39,9 +39,6 @@ ROOT = Path(__file__).resolve().parents[2]
     headline="e",
 )
 def run(ctx):
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from core.io import snapshot_png

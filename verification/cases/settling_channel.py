@@ -6,22 +6,23 @@ Problem. The preset ``scenes/settling-channel.toml`` with overrides
 ``rho_p/rho_f = 8`` (the seed's PVC/water-like ratio of its ODE scenes), released from rest
 on the centreline of a closed channel of half-width ``l = R/k``, ``k`` in {0.1, 0.2, 0.3},
 half domain ``x in [0, l]`` (symmetry at x = 0, wall at x = l), closed ends ``5 l`` above
-and below. The viscosity is set so that Faxen's terminal velocity has ``Re = rho_f D V_t/mu
-= 1e-3``; the Stokes model is used (``fluid.model = "stokes"``: advection is O(Re) and is
-dropped; the measured Re is reported and checked <= 0.1). The body is free (``dofs =
-["y"]``) and coupled to the fluid by the driver's own predictor-corrector step
-(``Simulation.from_scene`` + ``Simulation.step``): nothing of the DNS path is bypassed.
+and below. The viscosity is set so that Faxen's terminal velocity has ``Re = rho_f D
+V_t/mu`` equal to the tier's ``reynolds`` (1e-5); the Stokes model is used (``fluid.model =
+"stokes"``: advection is O(Re) and is dropped; the measured Re is reported and checked <=
+0.1). The body is free (``dofs = ["y"]``) and coupled to the fluid by the driver's own
+predictor-corrector step (``Simulation.from_scene`` + ``Simulation.step``): nothing of the
+DNS path is bypassed.
 
 Time stepping. ``[run] stop = "steady"`` makes the driver use backward Euler (``theta =
 1``), which damps the start-up transient instead of ringing, with a fixed step ``dt = 0.5
 tau_b``, ``tau_b = m/(mu lambda)`` the drag relaxation time of the body: the explicit force
-coupling then approaches V_t monotonically (dt = tau_b overshoots, 2 tau_b rings; measured
-when this case was set up). The run stops when the body velocity changed by less than
-``steady_tol = 1e-5`` (relative) over the last half viscous time ``l^2/nu`` (and >= 5
-steps). Justification: the slowest start-up mode decays on ``4 l^2/(pi^2 nu) ~ 0.4 l^2/nu``
-or faster, so a change below 1e-5 over 0.5 l^2/nu bounds what is left of the transient by
-about 1.4e-5, a thousand times below the 2 % target. At Re = 1e-3 the body moves less than
-0.1 R before it is steady: the drag is that of a body at one place on the grid.
+coupling then approaches V_t monotonically (larger steps overshoot or ring). The run stops
+when the body velocity changed by less than ``steady_tol = 1e-5`` (relative) over the last
+half viscous time ``l^2/nu`` (and >= 5 steps). Justification: the slowest start-up mode
+decays on ``4 l^2/(pi^2 nu) ~ 0.4 l^2/nu`` or faster, so a change below 1e-5 over 0.5 l^2/nu
+bounds what is left of the transient by about 1.4e-5, a thousand times below the 2 % target.
+At this Re the body moves far less than a cell before it is steady: the drag is that of a
+body at one place on the grid.
 
 Grids (``ibm_setups.channel_bands``): uniform cells ``D/cpd`` across the half channel and
 over ``1.5 l`` around the body, stretched at 1.1 to the closed ends. The volume-fraction
@@ -30,10 +31,11 @@ T-FAX-2), and the drag's sensitivity to the radius grows with k (``d ln lambda/d
 = 0.69, 1.15, 1.71 at k = 0.1, 0.2, 0.3), so the finest grid is 40 cells per diameter
 at k = 0.1, 0.2 and 80 at k = 0.3 (quick tier); the full tier adds a level.
 
-Reference. Faxen's series for a cylinder centred between two plane walls (VERIFICATION.md;
-accurate to ~1e-4 for k <= 0.3): ``F = mu U lambda(k)``, ``lambda = 4 pi/(ln(1/k) - 0.9157
-+ 1.7244 k^2 - 1.7302 k^4 + 2.4056 k^6 - 4.5913 k^8)``, terminal velocity ``U_t = (rho_p -
-rho_f) g pi a^2/(mu lambda)`` (``theory.drag``).
+Reference. Faxen's series for a cylinder centred between two plane walls (Faxen 1946, as
+quoted by Happel & Brenner, *Low Reynolds Number Hydrodynamics*, 1965, ch. 7;
+``verification/CASES.md``; accurate to ~1e-4 for k <= 0.3): ``F = mu U lambda(k)``,
+``lambda = 4 pi/(ln(1/k) - 0.9157 + 1.7244 k^2 - 1.7302 k^4 + 2.4056 k^6 - 4.5913 k^8)``,
+terminal velocity ``U_t = (rho_p - rho_f) g pi a^2/(mu lambda)`` (``theory.drag``).
 
 Check. ``max_rel_error_vt`` (finest grid of each k) <= 0.02; every run reached the steady
 criterion; the measured ``max_reynolds`` <= 0.1. Reported: per k the Richardson-
@@ -50,10 +52,9 @@ import time
 
 import numpy as np
 
-from core import numba_threads
 from theory.drag import faxen_lambda
 from verification.case import register
-from verification.convergence import fitted_order, gci
+from verification.convergence import ConvergenceTable, fitted_order, gci
 from verification.ibm_setups import (
     settle,
     settling_scene,
@@ -94,21 +95,13 @@ PARAMS = {
           "Faxen",
     reference="Faxen's drag of a cylinder centred between plane walls, lambda(k) = 4 pi/"
               "(ln(1/k) - 0.9157 + 1.7244 k^2 - 1.7302 k^4 + 2.4056 k^6 - 4.5913 k^8) "
-              "(Faxen 1946, as quoted by Happel & Brenner 1965; VERIFICATION.md); GCI of "
+              "(Faxen 1946, as quoted by Happel & Brenner 1965); GCI of "
               "Celik et al. 2008",
     params=PARAMS,
     headline="max_rel_error_vt",
     tolerances={"max_rel_error_vt": (0.01, 1e-6)},
 )
 def run(ctx):
-    with numba_threads(ctx.params.get("numba_threads")):
-        _run(ctx)
-
-
-def _run(ctx):
-    import matplotlib
-
-    matplotlib.use("Agg")
     p = ctx.params
     t_start = time.perf_counter()
     runs: dict[float, list[dict]] = {}
@@ -170,7 +163,10 @@ def _run(ctx):
         vs = [r["v"] for r in rs[-3:]]
         g = gci(vs, h=hs)
         vt = rs[0]["info"]["v_t"]
-        fit = fitted_order([2.0 / r["cpd"] for r in rs], [abs(r["err"]) for r in rs])
+        tab = ConvergenceTable(h_name="h/R", info=("cells/D",))
+        for r in rs:
+            tab.add_level(2.0 / r["cpd"], **{"cells/D": r["cpd"]}, vt=abs(r["err"]))
+        fit = tab.fitted("vt")
         ctx.metric(f"observed_order_k{k:g}", g.p)
         ctx.metric(f"richardson_vt_rel_error_k{k:g}", g.phi_ext21 / vt - 1.0)
         ctx.metric(f"gci_fine_k{k:g}", g.gci_fine)

@@ -1,5 +1,6 @@
 """Case ``speed-vs-error``: what accuracy costs. Work-precision tables and figures (error
-against wall time, log-log, one curve per method or fidelity) for three studies.
+against wall time, log-log, one curve per method or fidelity) for three studies, and the
+cost growth of one rebound.
 
 1. Taylor-Green (T-SVE-1, figure ``speed_vs_error_tgv``). The decaying vortex of
    ``taylor-green-space`` (``k = 1``, ``nu = 0.1``, Navier-Stokes, ``T = 0.2``, periodic box,
@@ -11,9 +12,8 @@ against wall time, log-log, one curve per method or fidelity) for three studies.
    Expected slopes: cost grows as ``n^2`` per step (FFT/tridiagonal solver, nearly linear in
    the cells) times the number of steps (fixed: constant; CFL: ``~n``), the error as
    ``n^-2`` while the spatial error dominates, so ``error ~ time^-1`` with a fixed ``dt`` and
-   ``time^(-2/3)`` with the CFL ``dt``; the CFL step is nevertheless cheaper at every grid,
-   because the temporal error of the fixed small ``dt`` buys nothing (it is far below the
-   spatial error).
+   ``time^(-2/3)`` with the CFL ``dt``; the CFL step should nevertheless be cheaper at every
+   grid, the temporal error of the fixed small ``dt`` being far below the spatial error.
 
 2. Stokes cylinder-wall force (T-SVE-2, figure ``speed_vs_error_jo``). The steady Stokes
    problem of ``stokes-cylinder-wall`` (half domain ``[0, L/2] x [0, L]``, ``L = 40 R``,
@@ -70,9 +70,9 @@ Timing. Cheap items (closed forms, ODE, Taylor-Green, steady Stokes) are timed i
 process on one numba thread as the median of repetitions (closed forms: 2e4+ calls, ODE:
 up to 50 solves); each DNS is a single run in a one-worker process pool, timed by the sweep
 (``wall_time_s`` and ``cpu_time_s`` of the task, read back from the cache for runs that were
-cached: then the time is the one measured when the run was made). The machine is shared
-(2 cores, other jobs): wall times move by tens of percent between runs; CPU times are
-reported alongside, and the load average is recorded in a note.
+cached: then the time is the one measured when the run was made). Wall times depend on the
+machine and on its load: CPU times are reported alongside, and the load average at the start
+and the end of the case is recorded (metrics and a note).
 
 Acceptance. Each study has at least 3 points; along the ladders (each Taylor-Green curve,
 the Stokes ladder at ``d/R = 1.5``, the DNS ladder of study 3) the error decreases as the
@@ -159,23 +159,20 @@ def _label_gap(d: float) -> str:
     headline="tgv_order_per_time",
     tolerances=_TOLERANCES,
 )
-def run_case(ctx):
-    from verification.cases.taylor_green_space import numba_threads
-
+def run(ctx):
     load0 = _load()
     ctx.metric("load_average_start", load0)
     t0 = time.perf_counter()
-    with numba_threads(ctx.params.get("numba_threads")):
-        walls = {}
-        s = time.perf_counter()
-        _tgv_study(ctx, ctx.params["tgv"])
-        walls["Taylor-Green"] = time.perf_counter() - s
-        s = time.perf_counter()
-        _jo_study(ctx, ctx.params["jo"])
-        walls["Stokes cylinder-wall"] = time.perf_counter() - s
-        s = time.perf_counter()
-        _e_study(ctx, ctx.params["e"])
-        walls["restitution"] = time.perf_counter() - s
+    walls = {}
+    s = time.perf_counter()
+    _tgv_study(ctx, ctx.params["tgv"])
+    walls["Taylor-Green"] = time.perf_counter() - s
+    s = time.perf_counter()
+    _jo_study(ctx, ctx.params["jo"])
+    walls["Stokes cylinder-wall"] = time.perf_counter() - s
+    s = time.perf_counter()
+    _e_study(ctx, ctx.params["e"])
+    walls["restitution"] = time.perf_counter() - s
     load1 = _load()
     ctx.metric("load_average_end", load1)
     have = all(f"tables/{t}.md" in ctx.tables for t in ("T-SVE-1", "T-SVE-2", "T-SVE-3")) \
@@ -567,7 +564,7 @@ def _e_study(ctx, p):
                "|e - e_ref|", "error kind", "e - e_DNS,finest"], rows,
               float_format="{:.4g}")
 
-    _rebound_growth(ctx, ok)
+    rebound_growth(ctx, ok)
 
     # ---- criteria
     n_points = len(ok) + len(mres)
@@ -610,9 +607,6 @@ def _e_study(ctx, p):
 
 
 def _e_figure(ctx, ladder, dns, mres, e_ref, ref_name, g, ref_unc):
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12.0, 4.8))
@@ -658,7 +652,7 @@ def _e_figure(ctx, ladder, dns, mres, e_ref, ref_name, g, ref_unc):
     ctx.figure("speed_vs_error_e", fig)
 
 
-def _rebound_growth(ctx, ok):
+def rebound_growth(ctx, ok):
     """T-SVE-4: how the cost of one rebound grows with the near-wall resolution.
 
     Fits ``CPU = C * n^p`` over the DNS ladder, with ``n`` the cells across ``eta R``

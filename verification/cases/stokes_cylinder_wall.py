@@ -26,19 +26,19 @@ it does, see ``settling-channel``).
 
 Reference. Jeffrey & Onishi (Q. J. Mech. Appl. Math. 34, 1981), exact bipolar-coordinate
 solution: ``F/(mu V) = 4 pi/(alpha - tanh alpha)``, ``cosh alpha = d/a``; small gap
-``3 sqrt 2 pi (a/h)^(3/2) [1 + 21/20 h/a + ...]`` (VERIFICATION.md; both in
-``theory.lubrication``).
+``3 sqrt 2 pi (a/h)^(3/2) [1 + 21/20 h/a + ...]`` (both in ``theory.lubrication``; the table
+of values in ``verification/CASES.md``).
 
-Check. For d/a in {5, 2, 1.5, 1.1, 1.05, 1.02} on three (quick) or four (full; three for
-d/a <= 1.05, whose fourth-grid GMRES solves take tens of minutes here) grids:
-``max_rel_error`` (d/a >= 1.1, finest grid) <= 0.03, ``max_rel_error_small_gap`` (d/a in
-{1.05, 1.02}, finest grid) <= 0.05, the error of every d/a falls with each refinement, and
-``box_sensitivity`` (relative change of F when L doubles, at d/a = 5, the most
-box-sensitive gap) <= 0.01. ``observed_order``: slope of the max-norm relative error over
-all six d/a against the body cell size, fitted over the finest three grids; per-d/a slopes
-are metrics too. T-JO-2 also records the film-band finding: with the fine wall band
-stopped at h (the seed's "cells across eta R" alone) the film at ``x ~ sqrt(2 a h)`` lies
-in stretched cells and the error at d/a = 1.1 stalls at several percent.
+Check. For d/a in {5, 2, 1.5, 1.1, 1.05, 1.02} on three (quick) or four (full; three for d/a
+<= 1.05, the tier's ``max_grid_small_gap``) grids: ``max_rel_error`` (d/a >= 1.1, finest
+grid) <= 0.03, ``max_rel_error_small_gap`` (d/a in {1.05, 1.02}, finest grid) <= 0.05, the
+error of every d/a falls with each refinement, and ``box_sensitivity`` (relative change of F
+when L doubles, at d/a = 5, the most box-sensitive gap) <= 0.01. ``observed_order``: slope
+of the max-norm relative error over all six d/a against the body cell size, fitted over the
+finest three grids (``verification.convergence.ConvergenceTable``); per-d/a slopes are
+metrics too. T-JO-2 also records the film-band finding: with the fine wall band stopped at h
+(the seed's "cells across eta R" alone) the film at ``x ~ sqrt(2 a h)`` lies in stretched
+cells and the error at d/a = 1.1 stalls (the record's notes give the numbers).
 """
 
 from __future__ import annotations
@@ -48,10 +48,9 @@ import time
 
 import numpy as np
 
-from core import numba_threads
 from theory.lubrication import jeffrey_onishi, jeffrey_onishi_small_gap
 from verification.case import register
-from verification.convergence import fitted_order, pairwise_orders
+from verification.convergence import ConvergenceTable, fitted_order
 from verification.ibm_setups import steady_wall_force
 
 GAPS = [5.0, 2.0, 1.5, 1.1, 1.05, 1.02]
@@ -73,9 +72,9 @@ PARAMS = {
     "full": {
         "numba_threads": 1, "d_over_a": GAPS, "box": 160.0, "dt": 100.0,
         "grids": [[10, 5, 1.4], [20, 10, 1.2], [40, 20, 1.1], [80, 40, 1.05]],
-        # on the fourth grid a small gap needs thousands of GMRES iterations (d/a = 1.1:
-        # 3460, 7 min; d/a <= 1.05 longer) on the shared 2-core machine: d/a in {1.05, 1.02}
-        # stop at the third grid (the lubrication scale is resolved there by 20 cells)
+        # on the fourth grid a small gap needs thousands of GMRES iterations: d/a in
+        # {1.05, 1.02} stop at the third grid (the lubrication scale is resolved there by
+        # 20 cells)
         "max_grid_small_gap": 3,
         "box_check": {"d_over_a": [5.0, 2.0, 1.1], "boxes": [40.0, 80.0, 160.0, 320.0],
                       "grid": 2, "metric_boxes": [160.0, 320.0], "metric_d": 5.0},
@@ -103,21 +102,13 @@ def _solve(d, grid_spec, box, dt, film=True, **band_kw):
     title="Stokes force on a cylinder moving toward a wall (frozen geometry, steady) vs "
           "Jeffrey & Onishi",
     reference="Jeffrey & Onishi, Q. J. Mech. Appl. Math. 34 (1981) 129-137: F = 4 pi mu V/"
-              "(alpha - tanh alpha), cosh alpha = d/a (VERIFICATION.md)",
+              "(alpha - tanh alpha), cosh alpha = d/a",
     params=PARAMS,
     headline="max_rel_error",
     tolerances={"max_rel_error": (0.01, 1e-6), "max_rel_error_small_gap": (0.01, 1e-6),
                 "observed_order": (0.01, 0.0), "box_sensitivity": (0.05, 1e-7)},
 )
 def run(ctx):
-    with numba_threads(ctx.params.get("numba_threads")):
-        _run(ctx)
-
-
-def _run(ctx):
-    import matplotlib
-
-    matplotlib.use("Agg")
     p = ctx.params
     grids = [tuple(g) for g in p["grids"]]
     box, dt = float(p["box"]), float(p["dt"])
@@ -129,13 +120,15 @@ def _run(ctx):
     for d in p["d_over_a"]:
         n = max_small if d in SMALL else len(grids)
         res[d] = [_solve(d, g, box, dt) for g in grids[:n]]
-    rows, errs = [], {}
+    rows, errs, tabs = [], {}, {}
     for d in p["d_over_a"]:
         ref = jeffrey_onishi(d)
         e = [r.coefficient / ref - 1.0 for r in res[d]]
         errs[d] = e
-        h = [2.0 / grids[i][0] for i in range(len(e))]
-        rates = [math.nan, *pairwise_orders(h, np.abs(e))]
+        tabs[d] = tab = ConvergenceTable(h_name="h/a", info=())
+        for i, ei in enumerate(e):
+            tab.add_level(2.0 / grids[i][0], err=abs(ei))
+        rates = tab.rates("err")
         for i, r in enumerate(res[d]):
             cpd, film_cells, ratio = grids[i]
             rich = math.nan
@@ -172,18 +165,20 @@ def _run(ctx):
                    + ")")
     # observed order: max norm over all d/a, on the grids every d/a has
     n_common = min(len(e) for e in errs.values())
-    h_common = [2.0 / grids[i][0] for i in range(n_common)]
-    e_max = [max(abs(errs[d][i]) for d in p["d_over_a"]) for i in range(n_common)]
-    fit = fitted_order(h_common, e_max)
+    worst = ConvergenceTable(h_name="h/a", info=())
+    for i in range(n_common):
+        worst.add_level(2.0 / grids[i][0], err=max(abs(errs[d][i]) for d in p["d_over_a"]))
+    e_max = worst.errors["err"]
+    fit = worst.fitted("err")
     ctx.metric("observed_order", fit.slope)
     for d in p["d_over_a"]:
-        hh = [2.0 / grids[i][0] for i in range(len(errs[d]))]
-        ctx.metric(f"observed_order_d{d:g}", fitted_order(hh, np.abs(errs[d])).slope)
+        ctx.metric(f"observed_order_d{d:g}", tabs[d].fitted("err").slope)
     if len(grids) > n_common:
-        e_big = [max(abs(errs[d][i]) for d in p["d_over_a"] if len(errs[d]) == len(grids))
-                 for i in range(len(grids))]
-        ctx.metric("observed_order_large_gaps_finest3",
-                   fitted_order([2.0 / g[0] for g in grids], e_big).slope)
+        large = ConvergenceTable(h_name="h/a", info=())
+        for i, g in enumerate(grids):
+            large.add_level(2.0 / g[0], err=max(abs(errs[d][i]) for d in p["d_over_a"]
+                                                if len(errs[d]) == len(grids)))
+        ctx.metric("observed_order_large_gaps_finest3", large.fitted("err").slope)
 
     # --- box size -------------------------------------------------------------------------
     bc = p["box_check"]

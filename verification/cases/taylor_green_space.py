@@ -19,8 +19,9 @@ Reference. The exact solution ``u = -cos x sin y e^(-2 nu t)``, ``v = sin x cos 
 (Taylor & Green, Proc. R. Soc. A 158, 1937).
 
 Check. Error = max norm over both velocity components on the unknowns at ``T``; grid size
-``h`` = largest cell width; ``observed_order`` = slope fitted over the finest three levels
-(``verification.convergence.fitted_order``), in [1.9, 2.1] for every family. The pressure
+``h`` = largest cell width; ``observed_order`` = slope of ``log e`` against ``log h`` fitted
+over the finest three levels (``verification.convergence.ConvergenceTable``), in [1.9, 2.1]
+for every family (the headline is the smallest of the three). The pressure
 error (at ``T - dt/2``, area-weighted mean removed) and its order are reported.
 
 Time step. The same ``dt`` on every level (quick: 0.005, advective CFL <= 0.3 on the
@@ -41,17 +42,16 @@ import time
 
 import numpy as np
 
-from core import numba_threads
 from verification.case import register
-from verification.convergence import convergence_figure, fitted_order, pairwise_orders
+from verification.convergence import ConvergenceTable, convergence_figure
 from verification.taylor_green import (
     TaylorGreen,
     periodic_box,
     pressure_error,
-    run,
     symmetry_box,
     velocity_error,
 )
+from verification.taylor_green import run as run_vortex
 
 FAMILIES = {
     "periodic-uniform": lambda n: periodic_box(n, beta=0.0),
@@ -73,8 +73,6 @@ def _vel_diff(a, b, solver) -> float:
                      np.max(np.abs(a.v[solver.sv] - b.v[solver.sv]))))
 
 
-
-
 @register(
     "taylor-green-space",
     title="Second-order spatial accuracy: Taylor-Green vortex on uniform and stretched grids",
@@ -83,14 +81,7 @@ def _vel_diff(a, b, solver) -> float:
     headline="observed_order",
     tolerances={"observed_order": (0.01, 0.0)},
 )
-def run_case(ctx):
-    with numba_threads(ctx.params.get("numba_threads")):
-        _body(ctx)
-    ctx.note(f"numba kernels ran on {ctx.params.get('numba_threads')} thread(s) "
-             "(accuracy case; see numba_threads in this file and the benchmarks for speed).")
-
-
-def _body(ctx):
+def run(ctx):
     P = ctx.params
     tg = TaylorGreen(nu=P["nu"])
     dt, t_end = P["dt"], P["t_end"]
@@ -99,27 +90,26 @@ def _body(ctx):
     orders = {}
     for fam in P["families"]:
         make = FAMILIES[fam]
-        e_u, e_p, h = [], [], []
+        tab = ConvergenceTable(h_name="h (max width)", info=("n", "max ratio", "wall"))
         for n in P["levels"]:
             grid = make(n)
             t0 = time.perf_counter()
-            solver, s = run(tg, grid, dt, t_end)
+            solver, s = run_vortex(tg, grid, dt, t_end)
             wall = time.perf_counter() - t0
-            e_u.append(velocity_error(tg, solver, s))
-            e_p.append(pressure_error(tg, solver, s))
-            h.append(float(max(grid.x.widths.max(), grid.y.widths.max())))
-            rows.append([fam, n, h[-1], max(grid.x.max_ratio, grid.y.max_ratio), e_u[-1],
-                         e_p[-1], wall])
-        ru, rp = pairwise_orders(h, e_u), pairwise_orders(h, e_p)
-        k0 = len(rows) - len(h)
-        for i in range(len(h)):
-            rows[k0 + i][5:5] = ["-" if i == 0 else f"{ru[i - 1]:.3f}"]
-            rows[k0 + i].insert(7, "-" if i == 0 else f"{rp[i - 1]:.3f}")
-        fu, fp = fitted_order(h, e_u), fitted_order(h, e_p)
+            tab.add_level(float(max(grid.x.widths.max(), grid.y.widths.max())), n=n,
+                          u=velocity_error(tg, solver, s), p=pressure_error(tg, solver, s),
+                          wall=wall, **{"max ratio": max(grid.x.max_ratio, grid.y.max_ratio)})
+        h, e_u, e_p = tab.h, tab.errors["u"], tab.errors["p"]
+        ru, rp = tab.rates("u"), tab.rates("p")
+        for i, n in enumerate(tab.info["n"]):
+            rows.append([fam, n, h[i], tab.info["max ratio"][i], e_u[i],
+                         "-" if i == 0 else f"{ru[i]:.3f}", e_p[i],
+                         "-" if i == 0 else f"{rp[i]:.3f}", tab.info["wall"][i]])
+        fu, fp = tab.fitted("u"), tab.fitted("p")
         # temporal pollution on the second-finest grid
         grid = make(P["levels"][-2])
-        solver_a, sa = run(tg, grid, dt, t_end)
-        _, sb = run(tg, grid, 0.5 * dt, t_end)
+        solver_a, sa = run_vortex(tg, grid, dt, t_end)
+        _, sb = run_vortex(tg, grid, 0.5 * dt, t_end)
         e_time = 4.0 / 3.0 * _vel_diff(sa, sb, solver_a)
         frac = e_time / e_u[-1]
         fit_rows.append([fam, fu.slope, fu.r_squared, fp.slope, e_time, frac])

@@ -12,11 +12,13 @@ Reference. Temporal errors are measured against a run with ``dt_min / 32`` on th
 grid (the spatial error, the same for every ``dt``, cancels). For a second-order scheme the
 measured error is ``C (dt^2 - dt_ref^2)``, which biases the finest pairwise order by
 ``log2((4 - 1/1024) / (1 - 1/1024)) - 2 = 0.001``. The error against the exact solution is
-reported too: it is dominated by the spatial error of the grid (the last column of
-T-TGV-2 hardly changes with ``dt``), which is why the reference is a fine-``dt`` run.
+reported too: it is dominated by the spatial error of the grid (the same for every
+``dt``), which is why the reference is a fine-``dt`` run.
 
-Check. Velocity error in the max norm at ``T``; ``observed_order`` = slope fitted over the
-finest three ``dt``, >= 1.9 on both grids.
+Check. Velocity error in the max norm at ``T``; ``observed_order`` = slope of ``log e``
+against ``log dt`` fitted over the finest three ``dt``
+(``verification.convergence.ConvergenceTable``), >= 1.9 on both grids (the headline is the
+smaller of the two).
 
 Also reported (not checked): the same study on the stretched grid with the velocity
 initialized by point samples of the exact field. Their discrete divergence is ``O(h^2)``;
@@ -32,14 +34,12 @@ exact). Figure ``taylor_green_time``.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
-from core import numba_threads
 from verification.case import register
-from verification.convergence import convergence_figure, fitted_order, pairwise_orders
-from verification.taylor_green import TaylorGreen, periodic_box, run, symmetry_box, velocity_error
+from verification.convergence import ConvergenceTable, convergence_figure
+from verification.taylor_green import TaylorGreen, periodic_box, symmetry_box, velocity_error
+from verification.taylor_green import run as run_vortex
 
 GRIDS = {
     "periodic-uniform": lambda n: periodic_box(n, beta=0.0),
@@ -64,19 +64,17 @@ def _diff(a, b, solver) -> float:
 
 
 def study(tg, grid, dts, t_end, ref_factor, init):
-    t0 = time.perf_counter()
+    """Errors at ``T`` of each ``dt`` against the ``min(dts)/ref_factor`` run (and against
+    the exact solution), same grid and initialization."""
     ref_dt = min(dts) / ref_factor
-    solver_r, s_ref = run(tg, grid, ref_dt, t_end, init=init)
+    solver_r, s_ref = run_vortex(tg, grid, ref_dt, t_end, init=init)
     out = {"ref_dt": ref_dt, "ref_exact": velocity_error(tg, solver_r, s_ref), "e": [],
            "e_exact": []}
     for dt in dts:
-        solver, s = run(tg, grid, dt, t_end, init=init)
+        solver, s = run_vortex(tg, grid, dt, t_end, init=init)
         out["e"].append(_diff(s, s_ref, solver))
         out["e_exact"].append(velocity_error(tg, solver, s))
-    out["wall"] = time.perf_counter() - t0
     return out
-
-
 
 
 @register(
@@ -87,14 +85,7 @@ def study(tg, grid, dts, t_end, ref_factor, init):
     headline="observed_order",
     tolerances={"observed_order": (0.01, 0.0)},
 )
-def run_case(ctx):
-    with numba_threads(ctx.params.get("numba_threads")):
-        _body(ctx)
-    ctx.note(f"numba kernels ran on {ctx.params.get('numba_threads')} thread(s) "
-             "(accuracy case; see numba_threads in this file and the benchmarks for speed).")
-
-
-def _body(ctx):
+def run(ctx):
     P = ctx.params
     tg = TaylorGreen(nu=P["nu"])
     n, t_end = P["n"], P["t_end"]
@@ -107,12 +98,15 @@ def _body(ctx):
         grid = GRIDS[gname](n)
         dts = P["dts"][gname]
         r = study(tg, grid, dts, t_end, P["ref_factor"], init)
-        rates = pairwise_orders(dts, r["e"])
-        fit = fitted_order(dts, r["e"])
+        tab = ConvergenceTable(h_name="dt", info=())
+        for dt, e in zip(dts, r["e"], strict=True):
+            tab.add_level(dt, u=e)
+        rates = tab.rates("u")
+        fit = tab.fitted("u")
         label = f"{gname} {n}x{n}, {init} init"
         for i, dt in enumerate(dts):
             rows.append([gname, f"{n}x{n}", init, dt, int(round(t_end / dt)), r["e"][i],
-                         "-" if i == 0 else f"{rates[i - 1]:.3f}", r["e_exact"][i]])
+                         "-" if i == 0 else f"{rates[i]:.3f}", r["e_exact"][i]])
         rows.append([gname, f"{n}x{n}", init, r["ref_dt"], int(round(t_end / r["ref_dt"])),
                      "(reference)", "-", r["ref_exact"]])
         errs[label], hs[label] = r["e"], dts
@@ -124,7 +118,7 @@ def _body(ctx):
             ctx.check(f"observed_order_{gname}", fit.slope, ">=", 1.9)
         else:
             ctx.metric(f"observed_order_point_init_{gname}", fit.slope)
-            ctx.metric(f"last_pairwise_order_point_init_{gname}", float(rates[-1]))
+            ctx.metric(f"last_pairwise_order_point_init_{gname}", rates[-1])
             ctx.note(
                 f"Point-sampled initial velocity on {gname}: fitted order {fit.slope:.3f}, "
                 f"last pairwise {rates[-1]:.3f} (discretely solenoidal init: "

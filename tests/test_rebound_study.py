@@ -259,7 +259,7 @@ def test_approach_split_separates_film_and_outer_loss(tmp_path):
     from types import SimpleNamespace
 
     from verification.case import CaseContext
-    from verification.cases.rebound_st_sweep import _approach_split, film_loss_lubrication
+    from verification.cases.rebound_st_sweep import approach_split, film_loss_lubrication
 
     St, eta = 60.0, 0.01
     v01 = 0.9  # V(0.1 R) / V_t
@@ -267,7 +267,7 @@ def test_approach_split_separates_film_and_outer_loss(tmp_path):
     r = dataclasses.replace(_run(St, vc, vc=vc), V_gap_0p1R=-0.3 * v01)  # V_t = -0.3
     soft = dataclasses.replace(r, alpha=4.0)  # soft contacts are left out
     ctx = CaseContext(case_id="x", tier="quick", out_dir=tmp_path, params={})
-    _approach_split(ctx, [r, soft], {eta: SimpleNamespace(model=18.86)})
+    approach_split(ctx, [r, soft], {eta: SimpleNamespace(model=18.86)})
     assert ctx.metrics["film_loss_ratio_min"] == pytest.approx(1.0, rel=1e-12)
     assert ctx.metrics["film_loss_ratio_max"] == pytest.approx(1.0, rel=1e-12)
     assert ctx.metrics["outer_loss_max"] == pytest.approx(0.1, rel=1e-12)

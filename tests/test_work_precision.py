@@ -184,12 +184,12 @@ def test_work_precision_figure_draws_curves_and_front():
 def test_rebound_growth_fits_the_exponent_of_a_power_law(tmp_path):
     # CPU = 0.1 n^2.5 and steps = 100 n: the fit returns those exponents exactly
     from verification.case import CaseContext
-    from verification.cases.speed_vs_error import _rebound_growth
+    from verification.cases.speed_vs_error import rebound_growth
 
     ctx = CaseContext(case_id="x", tier="quick", out_dir=tmp_path, params={})
     levels = [{"gap": n, "cells": 1000 * n**2, "steps": 100 * n, "cpu": 0.1 * n**2.5,
                "wall": 0.2 * n**2.5} for n in (5, 7, 10, 14)]
-    _rebound_growth(ctx, levels)
+    rebound_growth(ctx, levels)
     assert ctx.metrics["rebound_cpu_exponent_gap_cells"] == pytest.approx(2.5, rel=1e-12)
     assert ctx.metrics["rebound_cpu_exponent_cells"] == pytest.approx(1.25, rel=1e-12)
     assert ctx.metrics["rebound_steps_exponent_gap_cells"] == pytest.approx(1.0, rel=1e-12)

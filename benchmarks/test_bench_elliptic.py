@@ -7,7 +7,7 @@ multigrid (``pyamg``, to the same backward error), at three resolutions of the s
 Problem: the singular Neumann Poisson problem of the projection, ``L x = b``, with a
 compatible right-hand side ``b = A x_true`` (``x_true`` random, zero mean). Every benchmark
 records the grid (``nx, ny, n_cells``) and the normwise backward error it reached
-(``residual``, VERIFICATION.md's ``max_rel_residual``) in ``extra_info``.
+(``residual``, the ``max_rel_residual`` of ``verification/CASES.md``) in ``extra_info``.
 
 pyamg, two ways:
 

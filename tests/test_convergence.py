@@ -19,7 +19,7 @@ from verification.convergence import (
     richardson,
 )
 
-# NASA's example (VERIFICATION.md): phi_1 = 0.97050 on the finest grid, r = 2.
+# NASA's example (NPARC tutorial, verification/CASES.md): phi_1 = 0.97050 on the finest grid, r = 2.
 NASA = (0.97050, 0.96854, 0.96178)
 
 

@@ -116,7 +116,7 @@ def test_results_json_schema_and_layout(fakes, dirs):
     assert res["tier"] == "quick" and res["version"] == "0.1.0"
     assert set(res["cases"]) == {"fake-conv", "fake-threshold"}
     for cid, rec in res["cases"].items():
-        # the VERIFICATION.md keys and their types
+        # the case-record keys of verification/CASES.md and their types
         assert isinstance(rec["title"], str) and rec["title"]
         assert isinstance(rec["reference"], str) and rec["reference"]
         assert rec["tier"] in ("quick", "full")

@@ -18,8 +18,8 @@ FAST = settings(max_examples=60, deadline=None,
 
 
 def _faxen_reference(k):
-    """VERIFICATION.md: lambda = 4 pi / (ln(1/k) - 0.9157 + 1.7244 k^2 - 1.7302 k^4
-    + 2.4056 k^6 - 4.5913 k^8)."""
+    """Faxen, as quoted by Happel & Brenner (verification/CASES.md): lambda = 4 pi / (ln(1/k)
+    - 0.9157 + 1.7244 k^2 - 1.7302 k^4 + 2.4056 k^6 - 4.5913 k^8)."""
     return 4 * math.pi / (math.log(1 / k) - 0.9157 + 1.7244 * k**2 - 1.7302 * k**4
                           + 2.4056 * k**6 - 4.5913 * k**8)
 

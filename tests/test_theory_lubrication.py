@@ -13,7 +13,8 @@ from theory import lubrication as L
     (1.01, "13468.66", "13328.65"), (1.1, "465.931", "421.489"), (1.5, "57.8915", "37.699"),
     (2.0, "27.8675", "13.329"), (5.0, "9.57339", "1.666")])
 def test_jeffrey_onishi_table(d_over_a, ref, leading):
-    """VERIFICATION.md's table of F_perp/(mu V), to half a unit of the last printed digit."""
+    """The table of F_perp/(mu V) in verification/CASES.md (Jeffrey & Onishi 1981), to half
+    a unit of the last printed digit."""
 
     def half_unit(text):
         return 0.5 * 10.0 ** -len(text.split(".")[1])

@@ -87,7 +87,7 @@ def test_critical_stokes_effective_leading_closed_form():
 # ------------------------------------------------------------------ contact phase
 
 def _oscillator(vc, c, w):
-    """V_r/V_c = -exp(-c tau/2), tau = pi/omega_d (VERIFICATION.md damped oscillator)."""
+    """V_r/V_c = -exp(-c tau/2), tau = pi/omega_d (the damped oscillator, verification/CASES.md)."""
     wd = math.sqrt(w * w - c * c / 4)
     tau = math.pi / wd
     return -math.exp(-c * tau / 2), tau

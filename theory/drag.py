@@ -9,7 +9,8 @@ simulation always measures and reports the St it actually reached.
 Drag per unit length of a cylinder of radius ``R`` (diameter ``D``) at speed ``V``:
 
 * confined Stokes drag (Faxen's series for a cylinder centred in a channel of half-width
-  ``l``, ``k = R/l``, accurate to ~1e-4 for ``k <= 0.3``; VERIFICATION.md):
+  ``l``, ``k = R/l``, accurate to ~1e-4 for ``k <= 0.3``; Faxen 1946 as quoted by Happel &
+  Brenner 1965, ``verification/CASES.md``):
 
       F_S = mu V lambda(k),
       lambda = 4 pi / (ln(1/k) - 0.9157 + 1.7244 k^2 - 1.7302 k^4 + 2.4056 k^6 - 4.5913 k^8)

@@ -1,7 +1,7 @@
 """Convergence tools: observed orders, Richardson extrapolation, the Grid Convergence Index,
 a convergence table with rates, and a log-log convergence figure.
 
-Conventions (DESIGN.md, VERIFICATION.md):
+Conventions (``verification/CASES.md``, "Definitions"):
 
 - ``h`` is a representative grid size (cell size, time step); errors ``e`` are positive norms
   of the difference to a reference.  Refinement ratios need not be constant.

@@ -13,7 +13,7 @@ leaves a half-written report. Then the tier folder's ``index.md`` is regenerated
 version folders (also after a failed build). :func:`stale_report_problems` says whether a
 published report still matches the code (the gate of ``tests/test_committed_report.py``).
 
-Layout of the folder (VERIFICATION.md): ``report.md``, ``report.html`` (self-contained),
+Layout of the folder (``verification/REPORT.md``): ``report.md``, ``report.html`` (self-contained),
 ``results.json``, ``provenance.json``, ``tables/<id>.{csv,md,tex}``, ``figures/*.png``.
 """
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import AXIS_BCS, random_axis
 
 from core import tridiagonal
 from core.boundaries import Boundaries
@@ -25,21 +26,11 @@ from core.elliptic import (
 from core.grid import Axis, Grid, seed_grid, uniform_axis
 
 EPS = np.finfo(float).eps
-AXIS_BCS = [("wall", "wall"), ("symmetry", "wall"), ("wall", "symmetry"),
-            ("symmetry", "symmetry"), ("periodic", "periodic")]
 
 
 def operators(grid: Grid, var: str):
     B = Boundaries(grid)
     return {"p": B.p_operators, "u": B.u_operators, "v": B.v_operators}[var]()
-
-
-def random_axis(rng, n, bcs, sigma):
-    """``n`` cells, log-widths i.i.d. normal with std ``sigma`` (neighbour ratios up to
-    ``exp(4 sigma)`` and more), random origin and length."""
-    w = np.exp(rng.normal(0.0, sigma, n))
-    f = np.concatenate([[0.0], np.cumsum(w)])
-    return Axis(rng.uniform(-1, 1) + 10 ** rng.uniform(-1, 1) * f / f[-1], *bcs)
 
 
 @st.composite

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_operators import geom, grids, solenoidal  # noqa: E402  (tests/ is on sys.path)
+from strategies import geom, grids, solenoidal
 
 from core import fused
 from core import operators as ops

@@ -11,56 +11,13 @@ import pytest
 import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import AXIS_BCS, geom, grids, random_axis, solenoidal
 
 from core import operators as ops
 from core.boundaries import Boundaries
 from core.grid import Axis, Grid
 
 EPS = np.finfo(float).eps
-AXIS_BCS = [("wall", "wall"), ("symmetry", "wall"), ("wall", "symmetry"),
-            ("symmetry", "symmetry"), ("periodic", "periodic")]
-
-
-def random_axis(rng, n, bcs, sigma):
-    w = np.exp(rng.normal(0.0, sigma, n))
-    f = np.concatenate([[0.0], np.cumsum(w)])
-    return Axis(rng.uniform(-1, 1) + 10 ** rng.uniform(-1, 1) * f / f[-1], *bcs)
-
-
-@st.composite
-def grids(draw, max_n=20):
-    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
-    bx, by = draw(st.sampled_from(AXIS_BCS)), draw(st.sampled_from(AXIS_BCS))
-    # periodic stencils reach two faces across the seam: at least 3 cells
-    nx, ny = draw(st.integers(3, max_n)), draw(st.integers(3, max_n))
-    sigma = draw(st.floats(0.0, 1.0))
-    return Grid(random_axis(rng, nx, bx, sigma), random_axis(rng, ny, by, sigma)), rng
-
-
-def geom(grid):
-    g = grid.geometry()
-    return g["dxc"], g["dxf"], g["dyc"], g["dyf"]
-
-
-def solenoidal(grid, rng):
-    """Padded (u, v) from a random nodal stream function (zero on non-periodic sides),
-    ghosts filled: discretely divergence-free by construction."""
-    nx, ny = grid.shape
-    psi = rng.standard_normal((nx + 3, ny + 3))  # corners, padded like faces x faces
-    if grid.x.periodic:
-        psi[nx + 1] = psi[1]
-        psi[0], psi[nx + 2] = psi[nx], psi[2]
-    else:
-        psi[1], psi[nx + 1] = 0.0, 0.0
-    if grid.y.periodic:
-        psi[:, ny + 1] = psi[:, 1]
-        psi[:, 0], psi[:, ny + 2] = psi[:, ny], psi[:, 2]
-    else:
-        psi[:, 1], psi[:, ny + 1] = 0.0, 0.0
-    u = (psi[:, 1:] - psi[:, :-1]) / grid.y.padded_widths()[None, :]
-    v = -(psi[1:, :] - psi[:-1, :]) / grid.x.padded_widths()[:, None]
-    B = Boundaries(grid)
-    return B.fill_u(u), B.fill_v(v)
 
 
 # --- numba kernels against their numpy references --------------------------------------------

@@ -10,6 +10,7 @@ estimate's own tests are in tests/test_theory_drag.py); the St targeting round-t
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import re
 import subprocess
@@ -17,8 +18,9 @@ import sys
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from strategies import FAST
 
 from core.scene import (
     GAP_CELLS_ADVISED,
@@ -39,19 +41,11 @@ from theory import dimensionless, drag
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "scenes"
-PRESETS = sorted(SCENES.glob("*.toml"))
-FAST = settings(max_examples=60, deadline=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-
-
-def _load(name: str) -> Scene:
-    return load_scene(SCENES / f"{name}.toml")
-
-
-BASES = {n: _load(n).to_dict() for n in
-         ("seed-rebound-quick", "settling-channel", "stokes-cylinder-wall")}
+# the scenes the key tests vary: three presets and FREE_BOX
+PRESET_BASES = ("seed-rebound-quick", "settling-channel", "stokes-cylinder-wall")
+BASE_NAMES = tuple(sorted((*PRESET_BASES, "free-box")))
 # a permissive scene (no symmetry line, all dofs, walls everywhere) so that every value can move
-BASES["free-box"] = parse_scene({
+FREE_BOX = {
     "name": "free-box",
     "domain": {"x_min": 0.0, "x_max": 0.04, "y_min": 0.0, "y_max": 0.04},
     "grid": {"kind": "uniform", "nx": 40, "ny": 40},
@@ -60,7 +54,41 @@ BASES["free-box"] = parse_scene({
              "dofs": ["x", "y", "rotation"], "velocity": [0.01, 0.0]},
     "run": {"t_end": 1.0, "dt": 1e-3, "dt_max": 1e-2, "wall_time_limit": 60.0},
     "output": {"snapshot_times": [0.5]},
-}).to_dict()
+}
+
+
+def _load(name: str) -> Scene:
+    return load_scene(SCENES / f"{name}.toml")
+
+
+def _presets() -> list[Path]:
+    return sorted(SCENES.glob("*.toml"))
+
+
+@functools.cache
+def _bases() -> dict[str, dict]:
+    """The canonical dicts of the base scenes, read on first use (tests reach them through
+    the ``bases`` fixture; the parametrization and one strategy call this)."""
+    out = {n: _load(n).to_dict() for n in PRESET_BASES}
+    out["free-box"] = parse_scene(FREE_BOX).to_dict()
+    return out
+
+
+@pytest.fixture(scope="module")
+def bases() -> dict[str, dict]:
+    """The base scenes by name (shared: a test that changes one copies it first)."""
+    return _bases()
+
+
+def pytest_generate_tests(metafunc):
+    """The presets and the valid nudges of the bases parametrize their tests when the module
+    is collected (both need the scene files, which are not read at import)."""
+    if "preset" in metafunc.fixturenames:
+        metafunc.parametrize("preset", _presets(), ids=lambda p: p.stem)
+    if "changed" in metafunc.fixturenames:
+        nudges = _valid_nudges()
+        metafunc.parametrize("name,path,changed", nudges,
+                             ids=[f"{n}-{'.'.join(p)}" for n, p, _ in nudges])
 
 
 def _raises(d) -> SceneError:
@@ -73,14 +101,13 @@ def _raises(d) -> SceneError:
 # --- presets ----------------------------------------------------------------------------------
 
 def test_all_four_presets_exist():
-    assert {p.stem for p in PRESETS} >= {"seed-rebound", "seed-rebound-quick",
-                                         "stokes-cylinder-wall", "settling-channel"}
+    assert {p.stem for p in _presets()} >= {"seed-rebound", "seed-rebound-quick",
+                                            "stokes-cylinder-wall", "settling-channel"}
 
 
-@pytest.mark.parametrize("path", PRESETS, ids=lambda p: p.stem)
-def test_preset_loads_and_its_grid_size_is_exact(path):
-    s = load_scene(path)
-    assert s.name == path.stem and s.source == str(path)
+def test_preset_loads_and_its_grid_size_is_exact(preset):
+    s = load_scene(preset)
+    assert s.name == preset.stem and s.source == str(preset)
     g = build_grid(s)  # the closed-form count used by max_cells is the built grid's
     assert g.shape == grid_shape(s) and g.n_cells <= s.grid.max_cells
     assert g.x.faces[0] == s.domain.x_min and g.x.faces[-1] == s.domain.x_max
@@ -153,7 +180,7 @@ def test_readme_key_reference_is_generated_from_the_table():
     assert text[start:end].strip() == reference_markdown().strip()
 
 
-def test_python_m_core_scene_prints_the_reference_and_checks_files(tmp_path):
+def test_python_m_core_scene_prints_the_reference_and_checks_files(bases, tmp_path):
     """``python -m core.scene --reference`` regenerates the README's key tables;
     ``python -m core.scene FILE...`` reports each file (exit 1 if one is invalid)."""
     def run(*args):
@@ -166,7 +193,7 @@ def test_python_m_core_scene_prints_the_reference_and_checks_files(tmp_path):
     start, end = text.index(README_BEGIN) + len(README_BEGIN), text.index(README_END)
     assert ref.stdout.strip() == text[start:end].strip()
     bad = tmp_path / "bad.toml"
-    bad.write_text(dump_toml({**BASES["free-box"], "grid": {"kind": "uniform", "nx": 1}}))
+    bad.write_text(dump_toml({**bases["free-box"], "grid": {"kind": "uniform", "nx": 1}}))
     chk = run(str(SCENES / "seed-rebound-quick.toml"), str(bad))
     assert chk.returncode == 1
     assert "seed-rebound-quick.toml: ok, seed-rebound-quick, 63 x 328 cells" in chk.stdout
@@ -179,9 +206,8 @@ def test_python_m_core_scene_prints_the_reference_and_checks_files(tmp_path):
 
 # --- canonical form, round trips, hash --------------------------------------------------------
 
-@pytest.mark.parametrize("path", PRESETS, ids=lambda p: p.stem)
-def test_round_trip_dict_and_toml(path, tmp_path):
-    s = load_scene(path)
+def test_round_trip_dict_and_toml(preset, tmp_path):
+    s = load_scene(preset)
     again = parse_scene(s.to_dict())
     assert again == s and again.hash() == s.hash() and again.to_dict() == s.to_dict()
     f = tmp_path / "scene.toml"
@@ -234,10 +260,11 @@ def _get(d, path):
     return d
 
 
-def _valid_nudges():
+@functools.cache
+def _valid_nudges() -> tuple[tuple[str, tuple[str, ...], dict], ...]:
     """(base, path, nudged dict) for every leaf whose nudged value is still a valid scene."""
     out = []
-    for name, d in BASES.items():
+    for name, d in _bases().items():
         for path, v in _leaves(d):
             new = _nudged(v, path)
             if new is None:
@@ -247,22 +274,17 @@ def _valid_nudges():
             except SceneError:
                 continue
             out.append((name, path, _set(d, path, new)))
-    return out
+    return tuple(out)
 
 
-NUDGES = _valid_nudges()
-
-
-@pytest.mark.parametrize("name,path,changed", NUDGES,
-                         ids=[f"{n}-{'.'.join(p)}" for n, p, _ in NUDGES])
-def test_hash_changes_with_every_value(name, path, changed):
-    base = parse_scene(BASES[name])
+def test_hash_changes_with_every_value(bases, name, path, changed):
+    base = parse_scene(bases[name])
     s = parse_scene(changed)
     assert s.hash() != base.hash() and s != base
 
 
 def test_every_changeable_key_is_covered_by_the_hash_test():
-    covered = {path for _, path, _ in NUDGES}
+    covered = {path for _, path, _ in _valid_nudges()}
     every = {(t.name, k.name) for t in TABLES.values() for k in t.keys}
     single_choice = {("body", "shape"), ("contact", "model"), ("contact", "wall")}
     assert every - covered - single_choice == {("grid", "kind")}  # kind: see with_overrides
@@ -279,9 +301,9 @@ def test_hash_ignores_source_and_warnings_and_int_vs_float():
 
 
 @FAST
-@given(st.sampled_from(sorted(BASES)), st.randoms(use_true_random=False))
-def test_hash_does_not_depend_on_key_order(name, rnd):
-    d = BASES[name]
+@given(st.sampled_from(BASE_NAMES), st.randoms(use_true_random=False))
+def test_hash_does_not_depend_on_key_order(bases, name, rnd):
+    d = bases[name]
 
     def shuffled(x):
         if not isinstance(x, dict):
@@ -342,15 +364,15 @@ def test_random_valid_scenes_round_trip(d):
 
 # --- bad scenes: one SceneError naming the key ------------------------------------------------
 
-def _key_sites():
+@functools.cache
+def _key_sites() -> tuple[tuple[str, str, str], ...]:
     """(base, table, key) of every valued key in the bases."""
-    for name, d in BASES.items():
-        for path, _v in _leaves(d):
-            if len(path) == 2:
-                yield name, path[0], path[1]
+    return tuple((name, path[0], path[1]) for name, d in _bases().items()
+                 for path, _v in _leaves(d) if len(path) == 2)
 
 
-SITES = list(_key_sites())
+def _float_sites() -> list[tuple[str, str, str]]:
+    return [s for s in _key_sites() if TABLES[s[1]].key(s[2]).type == "float"]
 
 
 def _wrong_type(ktype: str):
@@ -372,20 +394,21 @@ def _wrong_type(ktype: str):
 
 @FAST
 @given(st.data())
-def test_wrong_types_are_refused_naming_the_key(data):
-    name, table, key = data.draw(st.sampled_from(SITES))
+def test_wrong_types_are_refused_naming_the_key(bases, data):
+    name, table, key = data.draw(st.sampled_from(_key_sites()))
     spec = TABLES[table].key(key)
     value = data.draw(_wrong_type(spec.type))
-    e = _raises(_set(BASES[name], (table, key), value))
+    e = _raises(_set(bases[name], (table, key), value))
     assert f"[{table}] {key}" in str(e)
 
 
 @FAST
 @given(st.data())
-def test_missing_required_keys_are_refused_naming_the_key(data):
+def test_missing_required_keys_are_refused_naming_the_key(bases, data):
     name, table, key = data.draw(st.sampled_from(
-        [s for s in SITES if TABLES[s[1]].key(s[2]).required or TABLES[s[1]].key(s[2]).group]))
-    d = copy.deepcopy(BASES[name])
+        [s for s in _key_sites()
+         if TABLES[s[1]].key(s[2]).required or TABLES[s[1]].key(s[2]).group]))
+    d = copy.deepcopy(bases[name])
     del d[table][key]
     e = _raises(d)
     line = next(ln for ln in e.errors if ln.startswith(f"[{table}] "))
@@ -396,8 +419,8 @@ def test_missing_required_keys_are_refused_naming_the_key(data):
 
 
 @pytest.mark.parametrize("what", ["name", "domain", "grid", "fluid", "body", "run"])
-def test_missing_required_tables_and_name(what):
-    d = copy.deepcopy(BASES["settling-channel"])
+def test_missing_required_tables_and_name(bases, what):
+    d = copy.deepcopy(bases["settling-channel"])
     del d[what]
     e = _raises(d)
     assert (what if what == "name" else f"[{what}]") in str(e) and "missing" in str(e)
@@ -407,9 +430,9 @@ IDENT = st.from_regex(r"[a-z][a-z_]{2,14}", fullmatch=True)
 
 
 @FAST
-@given(st.sampled_from(sorted(BASES)), st.sampled_from([*TABLES, None]), IDENT)
-def test_unknown_keys_are_refused_and_list_the_allowed_keys(name, table, word):
-    d = copy.deepcopy(BASES[name])
+@given(st.sampled_from(BASE_NAMES), st.sampled_from([*TABLES, None]), IDENT)
+def test_unknown_keys_are_refused_and_list_the_allowed_keys(bases, name, table, word):
+    d = copy.deepcopy(bases[name])
     if table is None:
         assume(word not in d and word not in TABLES and word not in ("name", "description"))
         d[word] = 1.0
@@ -436,11 +459,11 @@ def _typos(word: str):
 
 @FAST
 @given(st.data())
-def test_unknown_keys_with_a_close_match_suggest_it(data):
-    name, table, key = data.draw(st.sampled_from([s for s in SITES if len(s[2]) >= 4]))
+def test_unknown_keys_with_a_close_match_suggest_it(bases, data):
+    name, table, key = data.draw(st.sampled_from([s for s in _key_sites() if len(s[2]) >= 4]))
     allowed = [k.name for k in TABLES[table].keys]
     typo = data.draw(st.sampled_from([t for t in _typos(key) if t not in allowed]))
-    d = copy.deepcopy(BASES[name])
+    d = copy.deepcopy(bases[name])
     d[table][typo] = d[table].pop(key)
     e = _raises(d)
     line = next(ln for ln in e.errors if ln.startswith(f"[{table}] {typo}:"))
@@ -453,14 +476,14 @@ def test_unknown_keys_with_a_close_match_suggest_it(data):
     ("grid", "cells_per_diametre", "cells_per_diameter"), ("run", "tend", "t_end"),
     ("contact", "youngs_modulous", "youngs_modulus"), (None, "bodi", "body"),
 ])
-def test_typical_typos(table, typo, meant):
-    d = copy.deepcopy(BASES["seed-rebound-quick"])
+def test_typical_typos(bases, table, typo, meant):
+    d = copy.deepcopy(bases["seed-rebound-quick"])
     (d if table is None else d[table])[typo] = 1.0
     assert f"did you mean '{meant}'?" in str(_raises(d))
 
 
-def test_typos_in_values_suggest_the_allowed_value():
-    d = _set(BASES["settling-channel"], ("body", "motion"), "prescibed")
+def test_typos_in_values_suggest_the_allowed_value(bases):
+    d = _set(bases["settling-channel"], ("body", "motion"), "prescibed")
     assert 'did you mean "prescribed"?' in str(_raises(d))
 
 
@@ -475,31 +498,29 @@ POSITIVE = [("fluid", "density"), ("fluid", "viscosity"), ("fluid", "target_stok
 @given(st.sampled_from(POSITIVE),
        st.one_of(st.floats(max_value=0.0, allow_nan=False, allow_infinity=False),
                  st.integers(-10**9, 0)))
-def test_zero_or_negative_physical_values_are_refused(site, value):
+def test_zero_or_negative_physical_values_are_refused(bases, site, value):
     table, key = site
-    d = copy.deepcopy(BASES["seed-rebound-quick"])
+    d = copy.deepcopy(bases["seed-rebound-quick"])
     d[table][key] = value
     e = _raises(d)
     assert f"[{table}] {key} = " in str(e) and "out of range" in str(e)
 
 
-FLOAT_SITES = [s for s in SITES if TABLES[s[1]].key(s[2]).type == "float"]
-
-
 @FAST
-@given(st.sampled_from(FLOAT_SITES), st.sampled_from([math.nan, math.inf, -math.inf]),
+@given(st.deferred(lambda: st.sampled_from(_float_sites())),  # the sites: on first draw
+       st.sampled_from([math.nan, math.inf, -math.inf]),
        st.sampled_from(["scalar", "vector", "times", "band"]))
-def test_nan_and_inf_are_refused_everywhere(site, bad, where):
+def test_nan_and_inf_are_refused_everywhere(bases, site, bad, where):
     name, table, key = site
     if where == "scalar":
-        d, named = _set(BASES[name], (table, key), bad), f"[{table}] {key}"
+        d, named = _set(bases[name], (table, key), bad), f"[{table}] {key}"
     elif where == "vector":
-        d, named = _set(BASES[name], ("body", "velocity"), [0.0, bad]), "[body] velocity"
+        d, named = _set(bases[name], ("body", "velocity"), [0.0, bad]), "[body] velocity"
     elif where == "times":
-        d, named = _set(BASES[name], ("output", "snapshot_times"), [0.1, bad]), \
+        d, named = _set(bases[name], ("output", "snapshot_times"), [0.1, bad]), \
             "[output] snapshot_times"
     else:
-        d = _set(BASES["stokes-cylinder-wall"], ("grid", "x_bands"), [[0.0, bad, 0.001]])
+        d = _set(bases["stokes-cylinder-wall"], ("grid", "x_bands"), [[0.0, bad, 0.001]])
         named = "[grid] x_bands"
     e = _raises(d)
     assert named in str(e) and ("NaN" in str(e) or "finite" in str(e))
@@ -507,9 +528,9 @@ def test_nan_and_inf_are_refused_everywhere(site, bad, where):
 
 @FAST
 @given(st.integers(2, 20000), st.integers(2, 20000))
-def test_huge_grids_are_refused_with_count_and_memory(nx, ny):
+def test_huge_grids_are_refused_with_count_and_memory(bases, nx, ny):
     assume(nx * ny > 4_000_000)
-    d = _set(BASES["settling-channel"], ("grid",), {"kind": "uniform", "nx": nx, "ny": ny})
+    d = _set(bases["settling-channel"], ("grid",), {"kind": "uniform", "nx": nx, "ny": ny})
     e = _raises(d)
     assert "[grid] max_cells" in str(e) and f"{nx * ny:_} cells" in str(e)
     assert "bytes per cell" in str(e) and re.search(r"about [\d.]+ [kMGT]B", str(e))
@@ -517,27 +538,27 @@ def test_huge_grids_are_refused_with_count_and_memory(nx, ny):
 
 @FAST
 @given(st.integers(4, 1000))
-def test_banded_and_rebound_grids_are_counted_before_building(max_cells):
+def test_banded_and_rebound_grids_are_counted_before_building(bases, max_cells):
     for name in ("seed-rebound-quick", "stokes-cylinder-wall"):
-        n = parse_scene(BASES[name]).n_cells
-        d = _set(BASES[name], ("grid", "max_cells"), max_cells)
+        n = parse_scene(bases[name]).n_cells
+        d = _set(bases[name], ("grid", "max_cells"), max_cells)
         if n > max_cells:
             assert f"= {n:_} cells" in str(_raises(d))
         else:
             parse_scene(d)
 
 
-def test_absurd_band_spacing_is_refused_without_building():
-    d = _set(BASES["stokes-cylinder-wall"], ("grid", "y_bands"), [[0.0, 0.1, 1e-12]])
+def test_absurd_band_spacing_is_refused_without_building(bases):
+    d = _set(bases["stokes-cylinder-wall"], ("grid", "y_bands"), [[0.0, 0.1, 1e-12]])
     e = _raises(d)  # 1e11 cells: a closed-form count, nothing allocated
     assert "[grid] max_cells" in str(e)
 
 
 @FAST
-@given(st.sampled_from(sorted(BASES)), st.sampled_from(["x", "y"]),
+@given(st.sampled_from(BASE_NAMES), st.sampled_from(["x", "y"]),
        st.floats(-3, 3), st.booleans())
-def test_bodies_outside_the_domain_or_overlapping_a_side_are_refused(name, ax, f, outside):
-    d = copy.deepcopy(BASES[name])
+def test_bodies_outside_the_domain_or_overlapping_a_side_are_refused(bases, name, ax, f, outside):
+    d = copy.deepcopy(bases[name])
     dom, R = d["domain"], d["body"]["radius"]
     lo, hi = dom[f"{ax}_min"], dom[f"{ax}_max"]
     if outside:  # beyond an edge
@@ -553,21 +574,21 @@ def test_bodies_outside_the_domain_or_overlapping_a_side_are_refused(name, ax, f
 
 
 @pytest.mark.parametrize("gap_cells", range(1, MIN_GAP_CELLS))
-def test_rebound_grid_with_too_few_gap_cells_is_refused(gap_cells):
-    e = _raises(_set(BASES["seed-rebound-quick"], ("grid", "gap_cells"), gap_cells))
+def test_rebound_grid_with_too_few_gap_cells_is_refused(bases, gap_cells):
+    e = _raises(_set(bases["seed-rebound-quick"], ("grid", "gap_cells"), gap_cells))
     assert f"[grid] gap_cells = {gap_cells}" in str(e) and f"at least {MIN_GAP_CELLS}" in str(e)
 
 
 @pytest.mark.parametrize("gap_cells", [MIN_GAP_CELLS, GAP_CELLS_ADVISED - 1, GAP_CELLS_ADVISED])
-def test_rebound_grid_gap_cells_accepted_warned_below_advised(gap_cells):
-    s = parse_scene(_set(BASES["seed-rebound-quick"], ("grid", "gap_cells"), gap_cells))
+def test_rebound_grid_gap_cells_accepted_warned_below_advised(bases, gap_cells):
+    s = parse_scene(_set(bases["seed-rebound-quick"], ("grid", "gap_cells"), gap_cells))
     assert any("gap_cells" in w for w in s.warnings) == (gap_cells < GAP_CELLS_ADVISED)
 
 
 @FAST
 @given(st.integers(2, 20000), st.floats(0.001, 0.5))
-def test_under_resolved_gap_on_other_grids_is_refused(ny, eta):
-    d = copy.deepcopy(BASES["settling-channel"])
+def test_under_resolved_gap_on_other_grids_is_refused(bases, ny, eta):
+    d = copy.deepcopy(bases["settling-channel"])
     d["contact"] = {"eta": eta, "youngs_modulus": 1e9}
     d["grid"] = {"kind": "uniform", "nx": 2, "ny": ny, "max_cells": 10**9}
     cells = eta * d["body"]["radius"] / (d["domain"]["y_max"] / ny)
@@ -582,8 +603,8 @@ def test_under_resolved_gap_on_other_grids_is_refused(ny, eta):
     assert f"ny >= {need:_}" in msg
 
 
-def test_under_resolved_gap_on_a_banded_grid_is_refused():
-    d = copy.deepcopy(BASES["stokes-cylinder-wall"])
+def test_under_resolved_gap_on_a_banded_grid_is_refused(bases):
+    d = copy.deepcopy(bases["stokes-cylinder-wall"])
     d["body"].update(motion="free", y=0.05)
     del d["body"]["frozen_position"]
     d["contact"] = {"eta": 0.01, "youngs_modulus": 1e9}
@@ -592,8 +613,8 @@ def test_under_resolved_gap_on_a_banded_grid_is_refused():
 
 
 @pytest.mark.parametrize("name", ["seed-rebound-quick", "settling-channel"])
-def test_both_or_neither_viscosity_and_target_stokes_are_refused(name):
-    d = copy.deepcopy(BASES[name])
+def test_both_or_neither_viscosity_and_target_stokes_are_refused(bases, name):
+    d = copy.deepcopy(bases[name])
     d["fluid"].update(viscosity=0.01, target_stokes=10.0)
     msg = str(_raises(d))
     assert "[fluid] viscosity / target_stokes" in msg and "viscosity and target_stokes given" in msg
@@ -648,9 +669,9 @@ JSONISH = st.recursive(
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.sampled_from(sorted(BASES)), st.data(), JSONISH)
-def test_fuzzed_scenes_give_a_scene_or_a_scene_error_never_another_exception(name, data, v):
-    base = BASES[name]
+@given(st.sampled_from(BASE_NAMES), st.data(), JSONISH)
+def test_fuzzed_scenes_give_a_scene_or_a_scene_error_never_another_exception(bases, name, data, v):
+    base = bases[name]
     paths = [p for p, _ in _leaves(base)] + [(t,) for t in TABLES] + [("name",)]
     path = data.draw(st.sampled_from(paths))
     d = _set(base, path, v) if path[0] in base or len(path) == 1 else base
@@ -671,8 +692,8 @@ def test_arbitrary_top_level_data_gives_a_scene_error(v):
 
 # --- consistency checks between tables --------------------------------------------------------
 
-def test_body_on_a_symmetry_line_may_only_move_along_it():
-    d = copy.deepcopy(BASES["seed-rebound-quick"])
+def test_body_on_a_symmetry_line_may_only_move_along_it(bases):
+    d = copy.deepcopy(bases["seed-rebound-quick"])
     d["body"]["dofs"] = ["x", "y", "rotation"]
     d["body"]["velocity"] = [0.1, 0.0]
     d["body"]["angular_velocity"] = 1.0
@@ -681,8 +702,8 @@ def test_body_on_a_symmetry_line_may_only_move_along_it():
     assert 'only ["y"] may be a dof (not x, rotation)' in e.errors[0]
 
 
-def test_initial_velocity_of_locked_components_must_be_zero():
-    fb = BASES["free-box"]
+def test_initial_velocity_of_locked_components_must_be_zero(bases):
+    fb = bases["free-box"]
     e = _raises(_set(_set(fb, ("body", "dofs"), ["y"]), ("body", "angular_velocity"), 2.0))
     assert len(e.errors) == 2  # u = 0.01 along the locked x, and the rotation
     assert '("x" is not in dofs)' in e.errors[0] and '("rotation" is not' in e.errors[1]
@@ -692,8 +713,8 @@ def test_initial_velocity_of_locked_components_must_be_zero():
     parse_scene(_set(fb, ("body", "motion"), "prescribed"))  # any constant velocity
 
 
-def test_other_cross_checks():
-    q = BASES["seed-rebound-quick"]
+def test_other_cross_checks(bases):
+    q = bases["seed-rebound-quick"]
     assert "periodic must be on both sides" in str(_raises(_set(q, ("domain", "right"),
                                                                   "periodic")))
     assert 'needs [domain] bottom = "wall"' in str(_raises(_set(q, ("domain", "bottom"),
@@ -711,9 +732,9 @@ def test_other_cross_checks():
     s = parse_scene(_set(q, ("output", "snapshot_times"), [0.3, 0.1, 0.1, 9.0]))
     assert s.output.snapshot_times == (0.1, 0.3, 9.0)
     assert any("never reached" in w for w in s.warnings)
-    bad_bands = _set(BASES["stokes-cylinder-wall"], ("grid", "x_bands"), [[0.01, 0.02, 0.001]])
+    bad_bands = _set(bases["stokes-cylinder-wall"], ("grid", "x_bands"), [[0.01, 0.02, 0.001]])
     assert "must start at x_min" in str(_raises(bad_bands))
-    c = _set(BASES["stokes-cylinder-wall"], ("body", "motion"), "free")
+    c = _set(bases["stokes-cylinder-wall"], ("body", "motion"), "free")
     assert "not used with motion" in str(_raises(c))
 
 
@@ -789,8 +810,8 @@ def band_lists(draw):
 
 @settings(max_examples=80, deadline=None)
 @given(band_lists(), band_lists(), st.floats(1.01, 1.5))
-def test_closed_form_cell_count_equals_the_built_banded_grid(xb, yb, ratio):
-    d = copy.deepcopy(BASES["free-box"])
+def test_closed_form_cell_count_equals_the_built_banded_grid(bases, xb, yb, ratio):
+    d = copy.deepcopy(bases["free-box"])
     d["domain"].update(x_max=1.0, y_max=1.0)
     d["body"].update(radius=0.05, x=0.5, y=0.5)
     d["grid"] = {"kind": "banded", "x_bands": xb, "y_bands": yb, "ratio": ratio}
@@ -807,7 +828,7 @@ def test_closed_form_cell_count_equals_the_built_banded_grid(xb, yb, ratio):
 def rebound_scenes(draw):
     """Valid rebound scenes (the quick seed scene with every grid knob, the cut-off, the
     release height, the domain's size and its origin drawn)."""
-    d = copy.deepcopy(BASES["seed-rebound-quick"])
+    d = copy.deepcopy(_bases()["seed-rebound-quick"])
     R = d["body"]["radius"]
     eta = draw(st.floats(0.002, 0.5))
     x0, y0 = draw(st.floats(-0.05, 0.05)), draw(st.floats(-0.05, 0.05))
@@ -838,15 +859,15 @@ def test_closed_form_cell_count_equals_the_built_rebound_grid(d):
     assert build_grid(s).shape == grid_shape(s)
 
 
-def test_bands_that_overshoot_the_domain_are_refused():
-    base = BASES["stokes-cylinder-wall"]
+def test_bands_that_overshoot_the_domain_are_refused(bases):
+    base = bases["stokes-cylinder-wall"]
     ok = parse_scene(_set(base, ("grid", "y_bands"), [[0, 0.1, 0.00025], [0.15, 0.2, 0.001]]))
     assert build_grid(ok).shape == grid_shape(ok)  # last cell shrunk to ~half: accepted
     e = _raises(_set(base, ("grid", "y_bands"), [[0, 0.1, 0.00025], [0.14, 0.2, 0.01]]))
     assert "[grid] y_bands: the bands, with the geometric transitions" in str(e)
 
 
-def test_numpy_values_are_accepted_and_scenes_pickle():
+def test_numpy_values_are_accepted_and_scenes_pickle(bases):
     import pickle
 
     import numpy as np
@@ -856,7 +877,7 @@ def test_numpy_values_are_accepted_and_scenes_pickle():
                             "output.vtk": np.bool_(True)})
     plain = s.with_overrides(**{"grid.nx": 50, "fluid.viscosity": 0.3, "output.vtk": True})
     assert t == plain and t.hash() == plain.hash() and type(t.grid.nx) is int
-    assert "[fluid] viscosity" in str(_raises(_set(BASES["settling-channel"],
+    assert "[fluid] viscosity" in str(_raises(_set(bases["settling-channel"],
                                                    ("fluid", "viscosity"), np.bool_(True))))
     u = _load("seed-rebound")
     assert u.fluid_viscosity > 0  # a cached property, pickled along
@@ -866,8 +887,8 @@ def test_numpy_values_are_accepted_and_scenes_pickle():
 
 @settings(max_examples=150, deadline=None)
 @given(*[st.floats(min_value=5e-324, max_value=1.7e308)] * 4, st.floats(1e-9, 1e-3))
-def test_absurd_physical_values_give_a_scene_or_a_scene_error(rho_f, rho_p, g, target, R):
-    d = copy.deepcopy(BASES["seed-rebound-quick"])
+def test_absurd_physical_values_give_a_scene_or_a_scene_error(bases, rho_f, rho_p, g, target, R):
+    d = copy.deepcopy(bases["seed-rebound-quick"])
     d["fluid"].update(density=rho_f, gravity=g, target_stokes=target)
     d["body"].update(density=rho_p, radius=R)
     d["grid"]["max_cells"] = 10**12
@@ -925,14 +946,14 @@ def test_unknown_key_lists_short_lists_and_points_to_the_reference_for_long_ones
     assert unknown_key("x", "zzzz", ["a"]) == "x: unknown key; allowed: a"
 
 
-def test_the_sweep_spec_parser_words_its_messages_like_the_scene_parser():
+def test_the_sweep_spec_parser_words_its_messages_like_the_scene_parser(bases):
     """verification/sweep.py validates spec keys with core.scene.schema's helpers: the same
     name rule and message, and the value described with its kind (formerly only the Python
     type name: "got list")."""
     from verification.sweep import SweepSpecError, parse_spec
 
     bad_name = "-bad name"
-    scene = _raises({**BASES["free-box"], "name": bad_name})
+    scene = _raises({**bases["free-box"], "name": bad_name})
     with pytest.raises(SweepSpecError) as info:
         parse_spec({"name": bad_name, "base": str(SCENES / "seed-rebound-quick.toml"),
                     "vary": {"contact.alpha": [1]}})

@@ -8,13 +8,12 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
+from strategies import FINITE
 
 from theory import added_mass as A
 from theory import seed as M
 from theory.lubrication import jeffrey_onishi as JO
 from theory.lubrication import leading_order_force_coefficient as lead
-
-finite = dict(allow_nan=False, allow_infinity=False)
 
 
 def image_series_coefficient(h: float, n_images: int = 200_000) -> float:
@@ -35,7 +34,7 @@ def image_series_coefficient(h: float, n_images: int = 200_000) -> float:
 
 
 @settings(max_examples=25, deadline=None)
-@given(st.floats(min_value=-3.0, max_value=1.5, **finite))
+@given(st.floats(min_value=-3.0, max_value=1.5, **FINITE))
 @example(-3.0)
 def test_coefficient_matches_image_series(log10_h):
     h = 10.0**log10_h
@@ -54,8 +53,8 @@ def test_contact_and_far_limits():
 
 
 @settings(max_examples=50, deadline=None)
-@given(st.floats(min_value=-8.0, max_value=3.0, **finite),
-       st.floats(min_value=1e-3, max_value=1.0, **finite))
+@given(st.floats(min_value=-8.0, max_value=3.0, **FINITE),
+       st.floats(min_value=1e-3, max_value=1.0, **FINITE))
 def test_coefficient_decreases_with_gap(log10_h, rel_step):
     h = 10.0**log10_h
     c0, c1 = (float(A.wall_added_mass_coefficient(x)) for x in (h, h * (1.0 + rel_step)))
@@ -71,8 +70,8 @@ def test_coefficient_bad_input_names_the_argument():
 # ------------------------------------------------------------------ approach
 
 @settings(max_examples=20, deadline=None)
-@given(st.floats(min_value=1e-3, max_value=0.3, **finite),
-       st.floats(min_value=0.5, max_value=50.0, **finite))
+@given(st.floats(min_value=1e-3, max_value=0.3, **FINITE),
+       st.floats(min_value=0.5, max_value=50.0, **FINITE))
 def test_inviscid_limit_conserves_energy(eta, rho):
     """No viscosity: (1/2)(m + m_a) V^2 is conserved, V_c/V_t = sqrt((rho+1)/(rho+C(eta)))."""
     ref = math.sqrt((rho + 1.0) / (rho + float(A.wall_added_mass_coefficient(eta))))
@@ -81,9 +80,9 @@ def test_inviscid_limit_conserves_energy(eta, rho):
 
 
 @settings(max_examples=20, deadline=None)
-@given(st.floats(min_value=1e-3, max_value=0.3, **finite),
-       st.floats(min_value=1.0, max_value=500.0, **finite),
-       st.floats(min_value=0.5, max_value=20.0, **finite))
+@given(st.floats(min_value=1e-3, max_value=0.3, **FINITE),
+       st.floats(min_value=1.0, max_value=500.0, **FINITE),
+       st.floats(min_value=0.5, max_value=20.0, **FINITE))
 def test_constant_added_mass_is_the_seeds_model(eta, st_over_stc, zeta0):
     """added_mass=False: the seed's model exactly, 1 - (St_c/St)(1 - sqrt(eta R/zeta0)) from
     a finite start and 1 - St_c/St from far away (up to the start at 1e12 R: 2e-6/St)."""

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import FINITE
 
 from core.contact import hertz_time, spring_stiffness
 from theory import lubrication as L
 from theory import ode as O
 from theory import seed as M
 
-finite = dict(allow_nan=False, allow_infinity=False)
 # rtol = 1e-10 in solve_ivp; the approach is a quadrature of a smooth integrand, so the
 # accumulated error in V_c/V_t stays within a few 1e-10: we assert 1e-8.
 TOL_ODE = 1e-8
@@ -184,8 +184,8 @@ def test_dashpot_dry_restitution():
 
 
 @settings(max_examples=30, deadline=None)
-@given(St_over=st.floats(0.5, 200, **finite), eta=st.floats(1e-4, 0.2, **finite),
-       T=st.floats(1e-4, 0.1, **finite), lub=st.sampled_from(L.LUBRICATION_FORMS),
+@given(St_over=st.floats(0.5, 200, **FINITE), eta=st.floats(1e-4, 0.2, **FINITE),
+       T=st.floats(1e-4, 0.1, **FINITE), lub=st.sampled_from(L.LUBRICATION_FORMS),
        along=st.booleans())
 def test_ode_e_bounds(St_over, eta, T, lub, along):
     p = O.ReboundProblem(St=St_over * M.critical_stokes(eta), eta=eta, contact_time=T,

@@ -7,15 +7,15 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import FINITE
 
 from theory import dimensionless
 from theory import seed as M
 
-finite = dict(allow_nan=False, allow_infinity=False)
-etas = st.floats(1e-6, 0.5, **finite)
-stokes = st.floats(1e-2, 1e5, **finite)
-gammas = st.floats(0.1, 10.0, **finite)
-tcs = st.floats(0.0, 1.0, **finite)
+etas = st.floats(1e-6, 0.5, **FINITE)
+stokes = st.floats(1e-2, 1e5, **FINITE)
+gammas = st.floats(0.1, 10.0, **FINITE)
+tcs = st.floats(0.0, 1.0, **FINITE)
 
 
 # ------------------------------------------------------------------ seed's numbers
@@ -30,7 +30,7 @@ def test_seed_numbers():
     assert M.GAMMA_DISC == pytest.approx(1.8856, abs=1e-4)  # "gamma ~= 1.88 without tail"
 
 
-@given(St_c=st.floats(1e-3, 1e6, **finite), gamma=gammas)
+@given(St_c=st.floats(1e-3, 1e6, **FINITE), gamma=gammas)
 def test_critical_stokes_inverse(St_c, gamma):
     assert M.critical_stokes(M.eta_from_critical_stokes(St_c, gamma), gamma) == \
         pytest.approx(St_c, rel=1e-13)
@@ -50,8 +50,8 @@ def test_e_zero_at_or_below_critical(St, St_c, tc, gamma):
     assert all(x == 0.0 for x in M.e_mC2(St, St_c))
 
 
-@given(St=stokes, St_c=stokes, tc=tcs, lam=st.floats(0, 1e3, **finite),
-       tau=st.floats(0, 1.0, **finite), m=st.floats(1e-6, 1e3, **finite))
+@given(St=stokes, St_c=stokes, tc=tcs, lam=st.floats(0, 1e3, **FINITE),
+       tau=st.floats(0, 1.0, **FINITE), m=st.floats(1e-6, 1e3, **FINITE))
 def test_e_bounds(St, St_c, tc, lam, tau, m):
     vals = [M.e_RB(St, St_c), M.e_Iz(St, St_c), M.e_general(St, St_c, lam, tau, m),
             M.e_mC(St, St_c, tc), *M.e_mC1(St, St_c), *M.e_mC2(St, St_c)]
@@ -71,8 +71,8 @@ def test_e_values():
 
 # ------------------------------------------------------------------ tau -> 0
 
-@given(St=stokes, St_c=stokes, lam=st.floats(1e-3, 1e3, **finite),
-       m=st.floats(1e-3, 1e3, **finite))
+@given(St=stokes, St_c=stokes, lam=st.floats(1e-3, 1e3, **FINITE),
+       m=st.floats(1e-3, 1e3, **FINITE))
 def test_e_general_tends_to_e_RB(St, St_c, lam, m):
     assert M.e_general(St, St_c, lam, 0.0, m) == M.e_RB(St, St_c)
     # first order in tau: (e_RB - e)/(e_RB tau) -> lambda/(2 m*)
@@ -105,9 +105,9 @@ def test_e_mC_prefactor_symbolic():
 
 
 @settings(max_examples=200)
-@given(rho_p=st.floats(100, 2e4, **finite), ratio=st.floats(1e-3, 10, **finite),
-       R=st.floats(1e-5, 1e-1, **finite), v_t=st.floats(1e-3, 10, **finite),
-       mu=st.floats(1e-5, 10, **finite), eta=etas, tc=st.floats(0, 0.5, **finite),
+@given(rho_p=st.floats(100, 2e4, **FINITE), ratio=st.floats(1e-3, 10, **FINITE),
+       R=st.floats(1e-5, 1e-1, **FINITE), v_t=st.floats(1e-3, 10, **FINITE),
+       mu=st.floats(1e-5, 10, **FINITE), eta=etas, tc=st.floats(0, 0.5, **FINITE),
        gamma=gammas)
 def test_e_mC_equals_e_general_for_disc(rho_p, ratio, R, v_t, mu, eta, tc, gamma):
     rho_f = rho_p / ratio
@@ -140,8 +140,8 @@ def test_e_mC1_mC2_printed_formulas_and_bands():
 
 # ------------------------------------------------------------------ Izard
 
-@given(St_over=st.floats(1.001, 1e3, **finite), eta=etas,
-       rho_p=st.floats(100, 2e4, **finite), ratio=st.floats(0.5, 20, **finite))
+@given(St_over=st.floats(1.001, 1e3, **FINITE), eta=etas,
+       rho_p=st.floats(100, 2e4, **FINITE), ratio=st.floats(0.5, 20, **FINITE))
 def test_e_Iz_and_tau_Iz_from_force_balance(St_over, eta, rho_p, ratio):
     """k_n = lambda |V_c|/(eta R), tau = pi sqrt(m*/k_n) in e_general give e_Iz and tau_Iz."""
     rho_f, R, v_t = rho_p / ratio, 1e-3, 0.3

@@ -17,15 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from benchmarks import growth as G
+from benchmarks import inject as I
+from benchmarks import tracking as T
+from benchmarks.calibration import block_value, summarize
+
 ROOT = Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:  # benchmarks/ is not an installed package (pyproject)
-    sys.path.insert(0, str(ROOT))
-
-from benchmarks import growth as G  # noqa: E402
-from benchmarks import inject as I  # noqa: E402
-from benchmarks import tracking as T  # noqa: E402
-from benchmarks.calibration import block_value, summarize  # noqa: E402
-
 NAMES = [f"benchmarks/test_bench_x.py::test_{k}" for k in ("a", "b", "c")]
 TIMES = dict(zip(NAMES, (1e-3, 2.5e-2, 4e-6), strict=True))
 CAL = 6e-3

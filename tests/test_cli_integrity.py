@@ -39,7 +39,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _support import ROOT, SMALL  # noqa: E402  (tests/ is on sys.path)
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -48,12 +47,7 @@ from core.fluid import FluidSolver
 from core.scene import SceneError, load_scene
 from core.simulation import Simulation
 
-# 6 steps (stop = "t_end": finishes, exit 0) and a run that goes on until killed
-SHORT = SMALL.with_overrides(**{"name": "short", "run.stop": "t_end", "run.t_end": 0.008})
-ENDLESS = SMALL.with_overrides(**{"name": "endless", "body.density": 7000.0,
-                                  "run.stop": "t_end", "run.t_end": 10.0,
-                                  "output.checkpoint_every": 3})
-OTHER_GRID = SMALL.with_overrides(**{"name": "other-grid", "grid.cells_per_diameter": 6})
+ROOT = Path(__file__).resolve().parents[1]
 STARTUP_TIMEOUT = 240.0  # s: a subprocess imports numpy, numba, scipy on a loaded machine
 
 
@@ -73,15 +67,9 @@ def _main(*argv) -> tuple[int, str, str]:
     return code, out.getvalue(), err.getvalue()
 
 
-def _env() -> dict:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
-
-
-def _popen(*argv) -> subprocess.Popen:
+def _popen(env: dict, *argv) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "core", *map(str, argv)], cwd=ROOT,
-                            env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
 
 
@@ -105,13 +93,36 @@ def _wait_for_steps(proc: subprocess.Popen, out: Path, scene) -> None:
     raise AssertionError(f"no steps within {STARTUP_TIMEOUT} s: {proc.communicate()}")
 
 
+# the scenes: cuts of the small scene
+
 @pytest.fixture(scope="module")
-def finished_folder(tmp_path_factory):
-    """A folder with a finished run of SHORT (fields and checkpoint) and a file of the
+def short(small_scene):
+    """6 steps (stop = "t_end": finishes, exit 0)."""
+    return small_scene.with_overrides(**{"name": "short", "run.stop": "t_end",
+                                         "run.t_end": 0.008})
+
+
+@pytest.fixture(scope="module")
+def endless(small_scene):
+    """A run that goes on until killed (a checkpoint every 3 steps)."""
+    return small_scene.with_overrides(**{"name": "endless", "body.density": 7000.0,
+                                         "run.stop": "t_end", "run.t_end": 10.0,
+                                         "output.checkpoint_every": 3})
+
+
+@pytest.fixture(scope="module")
+def other_grid(small_scene):
+    """The small scene on another grid: a checkpoint whose fields have other shapes."""
+    return small_scene.with_overrides(**{"name": "other-grid", "grid.cells_per_diameter": 6})
+
+
+@pytest.fixture(scope="module")
+def finished_folder(tmp_path_factory, short):
+    """A folder with a finished run of ``short`` (fields and checkpoint) and a file of the
     user's in it and in fields/."""
     base = tmp_path_factory.mktemp("finished")
     out = base / "out"
-    code, _, err = _main("run", _write_scene(SHORT, base / "short.toml"), "--out", out,
+    code, _, err = _main("run", _write_scene(short, base / "short.toml"), "--out", out,
                          "--no-progress", "--fields-every", "2", "--checkpoint-every", "2")
     assert code == 0, err
     res = _results(out)
@@ -129,18 +140,19 @@ def _copy(folder: Path, dest: Path) -> Path:
 
 # --- 1. killed reruns ---------------------------------------------------------------------
 
-def test_sigkill_of_a_rerun_leaves_no_previous_result(finished_folder, tmp_path):
+def test_sigkill_of_a_rerun_leaves_no_previous_result(endless, short, finished_folder,
+                                                      subprocess_env, tmp_path):
     out = _copy(finished_folder, tmp_path / "out")
     assert (out / "series.csv").exists() and list((out / "fields").glob("step_*.npz"))
-    proc = _popen("run", _write_scene(ENDLESS, tmp_path / "endless.toml"), "--out", out,
-                  "--no-progress")
-    _wait_for_steps(proc, out, ENDLESS)
+    proc = _popen(subprocess_env, "run", _write_scene(endless, tmp_path / "endless.toml"),
+                  "--out", out, "--no-progress")
+    _wait_for_steps(proc, out, endless)
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=60)
     assert proc.returncode == -signal.SIGKILL
     res = _results(out)
     assert res["status"] == "running" and res["pid"] == proc.pid
-    assert res["scene_hash"] == ENDLESS.hash() and res["started"]
+    assert res["scene_hash"] == endless.hash() and res["started"]
     assert load_scene(out / "scene.toml").name == "endless"
     assert not (out / "series.csv").exists()  # the old run's series is gone
     assert sorted(p.name for p in (out / "fields").iterdir()) == ["mine.txt"]
@@ -148,38 +160,38 @@ def test_sigkill_of_a_rerun_leaves_no_previous_result(finished_folder, tmp_path)
     with np.load(out / "checkpoint.npz") as z:  # this run's checkpoint, not the old one
         assert int(z["fluid_step"]) % 3 == 0 and z["series_t"].size == int(z["fluid_step"])
     # the old scene cannot resume from the new scene's checkpoint
-    code, _, err = _main("run", _write_scene(SHORT, tmp_path / "short.toml"), "--out", out,
+    code, _, err = _main("run", _write_scene(short, tmp_path / "short.toml"), "--out", out,
                          "--restart", "--no-progress")
     assert code == 2 and "another scene" in err
 
 
-def test_sigterm_writes_the_results_so_far_as_interrupted(tmp_path):
+def test_sigterm_writes_the_results_so_far_as_interrupted(endless, subprocess_env, tmp_path):
     out = tmp_path / "out"
-    proc = _popen("run", _write_scene(ENDLESS, tmp_path / "endless.toml"), "--out", out,
-                  "--no-progress")
-    _wait_for_steps(proc, out, ENDLESS)
+    proc = _popen(subprocess_env, "run", _write_scene(endless, tmp_path / "endless.toml"),
+                  "--out", out, "--no-progress")
+    _wait_for_steps(proc, out, endless)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == cli.EXIT_TERMINATED == 143, err
     assert "Traceback" not in err and "terminated (SIGTERM): results so far written" in err
     res = _results(out)
     assert res["status"] == "interrupted" and res["message"] == "terminated (SIGTERM)"
-    assert res["steps"] >= 3 and res["scene_hash"] == ENDLESS.hash()
+    assert res["steps"] >= 3 and res["scene_hash"] == endless.hash()
     assert res["e"] is None and res["e_reason"].startswith("interrupted")
     assert "pid" not in res  # the running record is replaced by the results
     with open(out / "series.csv") as fh:
         assert sum(1 for _ in fh) - 1 == res["steps"]
 
 
-def test_a_fresh_run_removes_an_older_checkpoint(finished_folder, tmp_path):
+def test_a_fresh_run_removes_an_older_checkpoint(short, finished_folder, tmp_path):
     out = _copy(finished_folder, tmp_path / "out")
-    other = SHORT.with_overrides(**{"name": "other", "body.density": 7000.0})
+    other = short.with_overrides(**{"name": "other", "body.density": 7000.0})
     code, stdout, err = _main("run", _write_scene(other, tmp_path / "other.toml"), "--out",
                               out, "--no-progress")
     assert code == 0, err
     assert "Note: removed the previous run's outputs" in stdout
     for name in ("results.json", "series.csv", "checkpoint.npz", "fields.pvd", "fields/ ("):
-        if name != "fields.pvd":  # SHORT wrote no VTK
+        if name != "fields.pvd":  # the short run wrote no VTK
             assert name in stdout, name
     assert not (out / "checkpoint.npz").exists()
     assert (out / "fields" / "mine.txt").exists() and (out / "notes.txt").exists()
@@ -190,8 +202,8 @@ def test_a_fresh_run_removes_an_older_checkpoint(finished_folder, tmp_path):
 
 # --- 2. status vocabulary -----------------------------------------------------------------
 
-def test_a_limit_before_the_stop_condition_exits_4_naming_it(tmp_path):
-    path = _write_scene(SMALL, tmp_path / "small.toml")  # stop = "rebound", t_end 0.02 s
+def test_a_limit_before_the_stop_condition_exits_4_naming_it(small_scene, tmp_path):
+    path = _write_scene(small_scene, tmp_path / "small.toml")  # stop = "rebound", t_end 0.02 s
     code, stdout, err = _main("run", path, "--out", tmp_path / "out", "--no-progress")
     assert code == cli.EXIT_INCOMPLETE == 4
     assert ("incomplete: the run reached [run] t_end = 0.02 s at step 46, t = 0.02 s, before "
@@ -211,14 +223,14 @@ def test_a_limit_before_the_stop_condition_exits_4_naming_it(tmp_path):
     for line in doc.split("```")[3].strip("\n").splitlines():
         assert line in stdout + err, line
     # max_steps: the message says how to raise it
-    code, _, err = _main("run", _write_scene(SMALL.with_overrides(**{"run.max_steps": 7}),
+    code, _, err = _main("run", _write_scene(small_scene.with_overrides(**{"run.max_steps": 7}),
                                              tmp_path / "m.toml"),
                          "--out", tmp_path / "m", "--no-progress")
     assert code == 4 and "[run] max_steps = 7 at step 7," in err
     assert "raise [run] max_steps in the scene" in err
 
 
-def test_ctrl_c_gives_130_and_e_null(tmp_path, monkeypatch):
+def test_ctrl_c_gives_130_and_e_null(small_scene, tmp_path, monkeypatch):
     original = FluidSolver.step
 
     def step(self, s, dt, hook=None):
@@ -228,7 +240,7 @@ def test_ctrl_c_gives_130_and_e_null(tmp_path, monkeypatch):
 
     monkeypatch.setattr(FluidSolver, "step", step)
     out = tmp_path / "out"
-    code, _, err = _main("run", _write_scene(SMALL, tmp_path / "s.toml"), "--out", out,
+    code, _, err = _main("run", _write_scene(small_scene, tmp_path / "s.toml"), "--out", out,
                          "--no-progress")
     assert code == cli.EXIT_INTERRUPTED == 130 and "Traceback" not in err
     res = _results(out)
@@ -248,8 +260,8 @@ def no_build(monkeypatch):
     monkeypatch.setattr(Simulation, "from_scene", staticmethod(refuse))
 
 
-def test_out_that_cannot_be_a_folder_is_refused_before_the_build(tmp_path, no_build):
-    scene = _write_scene(SHORT, tmp_path / "s.toml")
+def test_out_that_cannot_be_a_folder_is_refused_before_the_build(short, tmp_path, no_build):
+    scene = _write_scene(short, tmp_path / "s.toml")
     a_file = tmp_path / "a_file"
     a_file.write_text("data")
     cases = [(a_file, "exists and is not a folder"),
@@ -263,7 +275,7 @@ def test_out_that_cannot_be_a_folder_is_refused_before_the_build(tmp_path, no_bu
     assert a_file.read_text() == "data"
 
 
-def _checkpoint_folder(tmp_path: Path, scene=SHORT, code=0) -> tuple[Path, Path]:
+def _checkpoint_folder(tmp_path: Path, scene, code=0) -> tuple[Path, Path]:
     """A folder with a run of ``scene`` and its checkpoint; returns (scene file, out)."""
     path = _write_scene(scene, tmp_path / "s.toml")
     out = tmp_path / "out"
@@ -272,12 +284,12 @@ def _checkpoint_folder(tmp_path: Path, scene=SHORT, code=0) -> tuple[Path, Path]
     return path, out
 
 
-def test_damaged_checkpoints_are_refused_with_a_message(tmp_path):
-    path, out = _checkpoint_folder(tmp_path)
+def test_damaged_checkpoints_are_refused_with_a_message(short, other_grid, tmp_path):
+    path, out = _checkpoint_folder(tmp_path, short)
     ckpt = out / "checkpoint.npz"
     good = ckpt.read_bytes()
     other = tmp_path / "other.npz"
-    Simulation.from_scene(OTHER_GRID).save_checkpoint(other)
+    Simulation.from_scene(other_grid).save_checkpoint(other)
     rng = np.random.default_rng(1)
     np.savez(tmp_path / "few.npz", fluid_u=np.zeros(3))
     cases = [(good[: len(good) // 2], "damaged or truncated"),
@@ -296,29 +308,29 @@ def test_damaged_checkpoints_are_refused_with_a_message(tmp_path):
         assert (out / "results.json").read_bytes() == results_before  # nothing written
 
 
-def test_a_restart_needs_the_scene_beside_the_checkpoint(tmp_path):
-    path, out = _checkpoint_folder(tmp_path)
+def test_a_restart_needs_the_scene_beside_the_checkpoint(short, tmp_path):
+    path, out = _checkpoint_folder(tmp_path, short)
     (out / "scene.toml").unlink()
     code, _, err = _main("run", path, "--out", out, "--no-progress", "--restart")
     assert code == 2 and "has no scene.toml beside it" in err
 
 
-def test_a_raised_max_steps_may_resume(tmp_path):
-    path, out = _checkpoint_folder(tmp_path, SHORT.with_overrides(**{"run.max_steps": 4}),
+def test_a_raised_max_steps_may_resume(short, tmp_path):
+    path, out = _checkpoint_folder(tmp_path, short.with_overrides(**{"run.max_steps": 4}),
                                    code=cli.EXIT_INCOMPLETE)
     assert _results(out)["status"] == "incomplete"
-    _write_scene(SHORT.with_overrides(**{"run.max_steps": 1000}), path)
+    _write_scene(short.with_overrides(**{"run.max_steps": 1000}), path)
     code, stdout, err = _main("run", path, "--out", out, "--no-progress", "--restart")
     assert code == 0, err
     assert f"Resuming from {out / 'checkpoint.npz'}: step 4," in stdout
-    fresh = Simulation.from_scene(SHORT).run(progress=False)
+    fresh = Simulation.from_scene(short).run(progress=False)
     assert _results(out)["steps"] == fresh["steps"] and _results(out)["t"] == fresh["t"]
 
 
-def test_a_restart_from_a_checkpoint_at_the_stop_takes_no_step(tmp_path):
-    """SHORT stops at step 6, its checkpoint (every 2 steps) is the final state: resuming
+def test_a_restart_from_a_checkpoint_at_the_stop_takes_no_step(short, tmp_path):
+    """``short`` stops at step 6, its checkpoint (every 2 steps) is the final state: resuming
     it took a step of zero length (ZeroDivisionError in the forcing)."""
-    path, out = _checkpoint_folder(tmp_path)
+    path, out = _checkpoint_folder(tmp_path, short)
     first = _results(out)
     code, stdout, err = _main("run", path, "--out", out, "--no-progress", "--restart",
                               "--checkpoint-every", "2")
@@ -329,8 +341,8 @@ def test_a_restart_from_a_checkpoint_at_the_stop_takes_no_step(tmp_path):
         assert again[k] == first[k], k
 
 
-def test_a_grid_beyond_the_memory_available_is_refused(tmp_path, no_build):
-    huge = SMALL.with_overrides(**{"grid.kind": "uniform", "grid.nx": 20_000,
+def test_a_grid_beyond_the_memory_available_is_refused(small_scene, tmp_path, no_build):
+    huge = small_scene.with_overrides(**{"grid.kind": "uniform", "grid.nx": 20_000,
                                    "grid.ny": 20_000, "grid.max_cells": 500_000_000,
                                    "contact": None, "run.stop": "t_end"})
     out = tmp_path / "out"
@@ -342,9 +354,9 @@ def test_a_grid_beyond_the_memory_available_is_refused(tmp_path, no_build):
     assert not out.exists() and stdout == ""
 
 
-def test_memory_checks_with_a_small_machine(tmp_path, monkeypatch):
+def test_memory_checks_with_a_small_machine(short, tmp_path, monkeypatch):
     monkeypatch.setattr(cli, "available_memory", lambda: (1_000_000, "a test"))
-    scene = _write_scene(SHORT, tmp_path / "s.toml")
+    scene = _write_scene(short, tmp_path / "s.toml")
     code, _, err = _main("run", scene, "--out", tmp_path / "out")
     assert code == 2 and "needs about 1.36 MB of memory" in err
     assert "more than the 1 MB available here (a test)" in err
@@ -360,13 +372,13 @@ def test_memory_checks_with_a_small_machine(tmp_path, monkeypatch):
     assert not (tmp_path / "out").exists()
 
 
-def test_a_write_error_during_the_run_is_a_message(tmp_path, monkeypatch):
+def test_a_write_error_during_the_run_is_a_message(short, tmp_path, monkeypatch):
     def disk_full(self, path):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
 
     monkeypatch.setattr(Simulation, "save_checkpoint", disk_full)
     out = tmp_path / "out"
-    code, _, err = _main("run", _write_scene(SHORT, tmp_path / "s.toml"), "--out", out,
+    code, _, err = _main("run", _write_scene(short, tmp_path / "s.toml"), "--out", out,
                          "--no-progress", "--checkpoint-every", "2")
     assert code == 2 and "Traceback" not in err
     assert err.startswith(f"error: cannot write the run's output ({out / 'checkpoint.npz'}: "
@@ -376,8 +388,8 @@ def test_a_write_error_during_the_run_is_a_message(tmp_path, monkeypatch):
 
 # --- 4. warnings and figures ------------------------------------------------------------------
 
-def test_a_forced_dt_beyond_max_steps_is_warned_by_run_and_check(tmp_path):
-    scene = SMALL.with_overrides(**{"run.dt": 1e-4, "run.max_steps": 20})
+def test_a_forced_dt_beyond_max_steps_is_warned_by_run_and_check(small_scene, tmp_path):
+    scene = small_scene.with_overrides(**{"run.dt": 1e-4, "run.max_steps": 20})
     path = _write_scene(scene, tmp_path / "dt.toml")
     want = ("[run] dt = 0.0001: t_end / dt = 200 steps, more than max_steps = 20: the run "
             "will stop at max_steps, at t = 0.002 s instead of t_end = 0.02 s")
@@ -388,7 +400,7 @@ def test_a_forced_dt_beyond_max_steps_is_warned_by_run_and_check(tmp_path):
     assert code == 4 and "[run] max_steps = 20 at step 20, t = 0.002 s" in err
 
 
-def test_a_failure_at_the_first_step_reports_its_wall_time(tmp_path, monkeypatch):
+def test_a_failure_at_the_first_step_reports_its_wall_time(short, tmp_path, monkeypatch):
     original = FluidSolver.step
 
     def slow_then_nan(self, s, dt, hook=None):
@@ -399,7 +411,7 @@ def test_a_failure_at_the_first_step_reports_its_wall_time(tmp_path, monkeypatch
 
     monkeypatch.setattr(FluidSolver, "step", slow_then_nan)
     out = tmp_path / "out"
-    code, stdout, err = _main("run", _write_scene(SHORT, tmp_path / "s.toml"), "--out", out,
+    code, stdout, err = _main("run", _write_scene(short, tmp_path / "s.toml"), "--out", out,
                               "--no-progress")
     assert code == 3 and "blow-up" in err
     res = _results(out)
@@ -413,10 +425,6 @@ def test_a_failure_at_the_first_step_reports_its_wall_time(tmp_path, monkeypatch
 
 # --- 5. fuzz ----------------------------------------------------------------------------------
 
-# a valid base: a few steps, and a wall-clock limit that bounds any valid mutation's run
-TINY = SMALL.with_overrides(**{"name": "tiny", "run.t_end": 0.002,
-                               "run.wall_time_limit": 3.0})
-TINY_TEXT = TINY.to_toml()
 NUMERIC_KEYS = [("domain", "x_max"), ("domain", "y_max"), ("grid", "cells_per_diameter"),
                 ("grid", "gap_cells"), ("grid", "ratio"), ("fluid", "density"),
                 ("fluid", "target_stokes"), ("body", "radius"), ("body", "density"),
@@ -440,27 +448,36 @@ def _set_key(text: str, table: str, key: str, value: str) -> str:
     return "\n".join([*lines[: i + 1], f"{key} = {value}", *lines[i + 1:]]) + "\n"
 
 
+@pytest.fixture(scope="module")
+def tiny(small_scene):
+    """The fuzz's valid base: a few steps, and a wall-clock limit that bounds any valid
+    mutation's run."""
+    return small_scene.with_overrides(**{"name": "tiny", "run.t_end": 0.002,
+                                         "run.wall_time_limit": 3.0})
+
+
 @st.composite
-def scene_inputs(draw):
-    """(kind, payload): the scene argument as text, bytes or a folder."""
+def scene_inputs(draw, valid_text: str):
+    """(kind, payload): the scene argument as text, bytes or a folder, made from the valid
+    scene file ``valid_text``."""
     kind = draw(st.sampled_from(["valid", "valid", "type", "unknown", "range", "truncated",
                                  "bytes", "empty", "folder", "table"]))
     if kind == "valid":
-        return kind, TINY_TEXT
+        return kind, valid_text
     if kind in ("type", "range"):
         table, key = draw(st.sampled_from(NUMERIC_KEYS))
-        return kind, _set_key(TINY_TEXT, table, key, draw(st.sampled_from(BAD_VALUES)))
+        return kind, _set_key(valid_text, table, key, draw(st.sampled_from(BAD_VALUES)))
     if kind == "unknown":
         table = draw(st.sampled_from(["domain", "grid", "fluid", "body", "contact", "run",
                                       "output"]))
         word = draw(st.sampled_from(["viscosty", "nx_cells", "colour", "t_ned"]))
-        return kind, _set_key(TINY_TEXT, table, word, "1.0")
+        return kind, _set_key(valid_text, table, word, "1.0")
     if kind == "truncated":
-        return kind, TINY_TEXT[: draw(st.integers(0, len(TINY_TEXT) - 1))]
+        return kind, valid_text[: draw(st.integers(0, len(valid_text) - 1))]
     if kind == "bytes":
         return kind, draw(st.binary(max_size=300))
     if kind == "table":  # a table where a value is expected, or the reverse
-        return kind, TINY_TEXT.replace("[body]", draw(st.sampled_from(
+        return kind, valid_text.replace("[body]", draw(st.sampled_from(
             ["[[body]]", "body = 3\n[bodyy]", "[body.x]"])), 1)
     return kind, ""  # empty file, or a folder
 
@@ -472,12 +489,12 @@ CHECKPOINTS = [None, None, "good", "good", "truncated", "bytes", "missing-keys",
 
 
 @pytest.fixture(scope="module")
-def checkpoints(tmp_path_factory):
-    """Checkpoint bytes of TINY (after its one step: a resumed run stops at once) and of a
-    scene on another grid."""
+def checkpoints(tmp_path_factory, tiny, other_grid):
+    """Checkpoint bytes of ``tiny`` (after its one step: a resumed run stops at once) and of
+    a scene on another grid."""
     base = tmp_path_factory.mktemp("ckpts")
     out = {}
-    for name, scene in (("good", TINY), ("other-grid", OTHER_GRID)):
+    for name, scene in (("good", tiny), ("other-grid", other_grid)):
         sim = Simulation.from_scene(scene)
         sim.record(sim.step())
         sim.save_checkpoint(base / f"{name}.npz")
@@ -496,10 +513,11 @@ def _valid(path: Path) -> bool:
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(scene_inputs(), st.sampled_from(PATHS), st.sampled_from(CHECKPOINTS), st.randoms())
-def test_fuzzed_cli_input_gives_a_message_or_a_run_never_a_traceback(checkpoints, case, where,
+@given(st.data(), st.sampled_from(PATHS), st.sampled_from(CHECKPOINTS), st.randoms())
+def test_fuzzed_cli_input_gives_a_message_or_a_run_never_a_traceback(checkpoints, tiny,
+                                                                      other_grid, data, where,
                                                                       ckpt_kind, rnd):
-    kind, payload = case
+    kind, payload = data.draw(scene_inputs(tiny.to_toml()), label="case")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         scene = tmp / "scene.toml"
@@ -518,7 +536,7 @@ def test_fuzzed_cli_input_gives_a_message_or_a_run_never_a_traceback(checkpoints
         ckpt_ok = True  # no checkpoint, or a good one of this very scene
         if ckpt_kind is not None and good_path:
             out.mkdir()
-            saved = OTHER_GRID if ckpt_kind == "other-scene" else TINY
+            saved = other_grid if ckpt_kind == "other-scene" else tiny
             (out / "scene.toml").write_text(saved.to_toml())
             data = checkpoints.get(ckpt_kind, checkpoints["good"])
             if ckpt_kind == "truncated":

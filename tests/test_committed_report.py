@@ -19,15 +19,11 @@ from pathlib import Path
 
 import pytest
 
-from verification import case as case_mod
 from verification import provenance as prov
 from verification.case import register
 from verification.report import build_report, index_text, stale_report_problems
 
 ROOT = prov.ROOT
-# where the fake cases say they live: a module of the tiny project (``project``) that
-# imports its core, so that their inputs follow that core as a real case's follow the real one
-FAKE_HOME = "verification.cases.fake_home"
 
 
 # ---------------------------------------------------------------------------------------
@@ -40,78 +36,60 @@ def fake_small(ctx):
 
 
 @pytest.fixture
-def fakes():
-    saved = dict(case_mod._REGISTRY)
+def fakes(case_registry, fake_home):
+    """Two fake cases, registered for one test (said to live in the tiny project)."""
     for cid in ("fake-a", "fake-b"):
         register(cid, title=cid, reference="none: a test double",
                  params={"quick": {"x": 0.1}, "full": {"x": 0.2}})(fake_small)
-    yield {k: dataclasses.replace(case_mod._REGISTRY[k], module=FAKE_HOME)
-           for k in ("fake-a", "fake-b")}
-    case_mod._REGISTRY.clear()
-    case_mod._REGISTRY.update(saved)
-
-
-@pytest.fixture
-def project(tmp_path):
-    """A tiny project root (pyproject, core/, the fake cases' module, scenes/) and where its
-    reports go."""
-    root = tmp_path / "project"
-    (root / "core").mkdir(parents=True)
-    (root / "verification" / "cases").mkdir(parents=True)
-    (root / "scenes").mkdir()
-    (root / "pyproject.toml").write_text('[project]\nname = "x"\nversion = "0.1.0"\n')
-    for package in ("core", "verification", "verification/cases"):
-        (root / package / "__init__.py").write_text("")
-    (root / "core" / "solver.py").write_text("ANSWER = 42\n")
-    (root / "core" / "unused.py").write_text("NOBODY = 0\n")
-    (root / "verification" / "cases" / "fake_home.py").write_text("from core import solver\n")
-    return root
+    return {k: dataclasses.replace(case_registry[k], module=fake_home)
+            for k in ("fake-a", "fake-b")}
 
 
 def publish(cases, root, tier="quick"):
+    """Build the report of ``cases`` in the project at ``root`` (its reports/ and cache/)."""
     out = build_report(tier, cases=cases, reports_dir=root / "reports", root=root,
                        cache_dir=root / "cache", progress=False, echo=None)
     return out.folder
 
 
-def test_a_fresh_report_is_current(fakes, project):
-    folder = publish(fakes, project)
-    assert stale_report_problems(folder, "quick", fakes, project) == []
+def test_a_fresh_report_is_current(fakes, tiny_project):
+    folder = publish(fakes, tiny_project)
+    assert stale_report_problems(folder, "quick", fakes, tiny_project) == []
 
 
-def test_changed_params_name_the_case_hashes_component_and_fix(fakes, project):
-    folder = publish(fakes, project)
-    old = prov.inputs_hash(fakes["fake-a"], "quick", project)
+def test_changed_params_name_the_case_hashes_component_and_fix(fakes, tiny_project):
+    folder = publish(fakes, tiny_project)
+    old = prov.inputs_hash(fakes["fake-a"], "quick", tiny_project)
     changed = dict(fakes, **{"fake-a": dataclasses.replace(
         fakes["fake-a"], params={"quick": {"x": 0.3}, "full": {"x": 0.2}})})
-    new = prov.inputs_hash(changed["fake-a"], "quick", project)
-    assert stale_report_problems(folder, "quick", changed, project) == [
+    new = prov.inputs_hash(changed["fake-a"], "quick", tiny_project)
+    assert stale_report_problems(folder, "quick", changed, tiny_project) == [
         f"reports/v0.1.0: case `fake-a` is stale: recorded inputs hash {old}, current {new} "
         "(changed: params (the tier's parameters)); fix: nox -s verify -- --cases fake-a"]
 
 
-def test_changed_core_scenes_or_case_source_are_named(fakes, project):
-    folder = publish(fakes, project)
-    (project / "core" / "unused.py").write_text("NOBODY = 1\n")  # imported by no case
-    assert stale_report_problems(folder, "quick", fakes, project) == []
-    (project / "core" / "solver.py").write_text("ANSWER = 43\n")
-    (project / "scenes" / "a.toml").write_text("[run]\n")
-    problems = stale_report_problems(folder, "quick", fakes, project)
+def test_changed_core_scenes_or_case_source_are_named(fakes, tiny_project):
+    folder = publish(fakes, tiny_project)
+    (tiny_project / "core" / "unused.py").write_text("NOBODY = 1\n")  # imported by no case
+    assert stale_report_problems(folder, "quick", fakes, tiny_project) == []
+    (tiny_project / "core" / "solver.py").write_text("ANSWER = 43\n")
+    (tiny_project / "scenes" / "a.toml").write_text("[run]\n")
+    problems = stale_report_problems(folder, "quick", fakes, tiny_project)
     assert [p.split("`")[1] for p in problems] == ["fake-a", "fake-b"]
     assert all("(changed: core/solver.py (edited), scenes (scenes/**/*.toml))" in p
                for p in problems)
 
-    folder = publish(fakes, project)  # current again
-    (project / "verification" / "cases" / "fake_home.py").write_text(
+    folder = publish(fakes, tiny_project)  # current again
+    (tiny_project / "verification" / "cases" / "fake_home.py").write_text(
         "from core import solver\nfrom verification.cases import helper\n")
-    (project / "verification" / "cases" / "helper.py").write_text("H = 1\n")
-    problems = stale_report_problems(folder, "quick", fakes, project)
+    (tiny_project / "verification" / "cases" / "helper.py").write_text("H = 1\n")
+    problems = stale_report_problems(folder, "quick", fakes, tiny_project)
     assert all("(changed: verification/cases/fake_home.py (edited), "
                "verification/cases/helper.py (now imported))" in p for p in problems)
 
-    folder = publish(fakes, project)  # current again
+    folder = publish(fakes, tiny_project)  # current again
     moved = dict(fakes, **{"fake-b": dataclasses.replace(fakes["fake-b"], module="json")})
-    (problem,) = stale_report_problems(folder, "quick", moved, project)
+    (problem,) = stale_report_problems(folder, "quick", moved, tiny_project)
     assert problem.startswith("reports/v0.1.0: case `fake-b` is stale")
     assert ("(changed: <json> (now imported), core/__init__.py (no longer imported), "
             "core/solver.py (no longer imported), verification/__init__.py (no longer "
@@ -121,10 +99,10 @@ def test_changed_core_scenes_or_case_source_are_named(fakes, project):
             ) in problem
 
 
-def test_inputs_recorded_in_the_older_format_are_named_once(fakes, project):
+def test_inputs_recorded_in_the_older_format_are_named_once(fakes, tiny_project):
     import json
 
-    folder = publish(fakes, project)
+    folder = publish(fakes, tiny_project)
     prov_path = folder / "provenance.json"
     record = json.loads(prov_path.read_text())
     for case in record["cases"].values():  # what v0.3.0 recorded
@@ -138,34 +116,34 @@ def test_inputs_recorded_in_the_older_format_are_named_once(fakes, project):
     for case in results["cases"].values():
         case["inputs_hash"] = "0" * 20
     (folder / "results.json").write_text(json.dumps(results))
-    problems = stale_report_problems(folder, "quick", fakes, project)
+    problems = stale_report_problems(folder, "quick", fakes, tiny_project)
     assert len(problems) == 2 and all(
         "(changed: inputs recorded in an older format (before the keys followed the imports: "
         "case source, core sources, tools)); fix: nox -s verify -- --cases fake-" in p
         for p in problems)
 
 
-def test_missing_and_unregistered_cases(fakes, project):
-    folder = publish({"fake-a": fakes["fake-a"]}, project)
+def test_missing_and_unregistered_cases(fakes, tiny_project):
+    folder = publish({"fake-a": fakes["fake-a"]}, tiny_project)
     # the quick report holds every registered case; a full report may hold a subset
-    assert stale_report_problems(folder, "quick", fakes, project) == [
+    assert stale_report_problems(folder, "quick", fakes, tiny_project) == [
         "reports/v0.1.0: registered case `fake-b` is not in the report; "
         "fix: nox -s verify -- --cases fake-b"]
-    assert stale_report_problems(folder, "quick", fakes, project, complete=False) == []
-    assert stale_report_problems(folder, "quick", {}, project) == [
+    assert stale_report_problems(folder, "quick", fakes, tiny_project, complete=False) == []
+    assert stale_report_problems(folder, "quick", {}, tiny_project) == [
         "reports/v0.1.0: case `fake-a` is in the report but no longer registered; "
         "rebuild the report: nox -s verify"]
-    assert stale_report_problems(project / "reports" / "v9", "quick", fakes, project) == [
+    assert stale_report_problems(tiny_project / "reports" / "v9", "quick", fakes, tiny_project) == [
         "reports/v9: no report there (no readable results.json); build it: nox -s verify"]
 
 
-def test_full_tier_fix_names_the_tier(fakes, project):
-    folder = publish(fakes, project, tier="full")
-    (project / "core" / "solver.py").write_text("ANSWER = 43\n")
-    problems = stale_report_problems(folder, "full", fakes, project, complete=False)
+def test_full_tier_fix_names_the_tier(fakes, tiny_project):
+    folder = publish(fakes, tiny_project, tier="full")
+    (tiny_project / "core" / "solver.py").write_text("ANSWER = 43\n")
+    problems = stale_report_problems(folder, "full", fakes, tiny_project, complete=False)
     assert problems and all(p.endswith(f"fix: nox -s verify -- --tier full --cases {c}")
                             for p, c in zip(problems, ["fake-a", "fake-b"], strict=True))
-    assert stale_report_problems(folder, "quick", fakes, project) == [
+    assert stale_report_problems(folder, "quick", fakes, tiny_project) == [
         "reports/v0.1.0: a 'full' report where a 'quick' one belongs; rebuild it: "
         "nox -s verify"]
 

@@ -40,22 +40,21 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from _support import QUICK, ROOT  # noqa: E402  (tests/ is on sys.path)
-from _support import series_diff as _diff  # noqa: E402
 
 from core.simulation import SERIES_KEYS, Simulation
 
-SCENE = QUICK.with_overrides(**{
+ROOT = Path(__file__).resolve().parents[1]
+# the quick scene cut down (see the module docstring)
+CUT_DOWN = {
     "name": "determinism", "domain.x_max": 0.006, "domain.y_max": 0.008, "body.y": 0.003,
     "grid.cells_per_diameter": 8, "grid.gap_cells": 5, "grid.x_gap_cells_per_radius": 20,
-    "run.t_end": 0.1, "run.after_rebound": 0.5})
+    "run.t_end": 0.1, "run.after_rebound": 0.5}
 TIMING = {"wall_time_s", "timings", "cli_wall_time_s"}
 
 
@@ -70,8 +69,13 @@ def _physics(res: dict) -> dict:
 
 
 @pytest.fixture(scope="module")
-def first():
-    return _run(SCENE)
+def scene(quick_scene):
+    return quick_scene.with_overrides(**CUT_DOWN)
+
+
+@pytest.fixture(scope="module")
+def first(scene):
+    return _run(scene)
 
 
 def test_the_scene_goes_through_every_phase(first):
@@ -81,18 +85,11 @@ def test_the_scene_goes_through_every_phase(first):
     assert 100 <= res["steps"] <= 1500 and ser["t"].size == res["steps"]
 
 
-def test_two_runs_in_one_process_are_bitwise_identical(first):
+def test_two_runs_in_one_process_are_bitwise_identical(scene, first, series_diff):
     res_a, ser_a = first
-    res_b, ser_b = _run(SCENE)
-    assert _diff(ser_a, ser_b) == {}
+    res_b, ser_b = _run(scene)
+    assert series_diff(ser_a, ser_b) == {}
     assert _physics(res_a) == _physics(res_b)
-
-
-def _env() -> dict:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    env.pop("IBM_SUITE_THREADS", None)  # the core's default, one thread, as in-process
-    return env
 
 
 def _read_series(path: Path) -> dict[str, np.ndarray]:
@@ -103,13 +100,15 @@ def _read_series(path: Path) -> dict[str, np.ndarray]:
     return {k: data[:, i] for i, k in enumerate(SERIES_KEYS)}
 
 
-def test_two_subprocesses_give_the_in_process_series_bit_for_bit(first, tmp_path):
+def test_two_subprocesses_give_the_in_process_series_bit_for_bit(scene, first, series_diff,
+                                                                  subprocess_env, tmp_path):
     res_a, ser_a = first
     scene_file = tmp_path / "determinism.toml"
-    scene_file.write_text(SCENE.to_toml())
+    scene_file.write_text(scene.to_toml())
+    subprocess_env.pop("IBM_SUITE_THREADS", None)  # the core's default, one thread, as here
     outs = [tmp_path / f"run{i}" for i in (1, 2)]
     procs = [subprocess.Popen([sys.executable, "-m", "core", "run", str(scene_file), "--out",
-                               str(o), "--no-progress"], cwd=ROOT, env=_env(),
+                               str(o), "--no-progress"], cwd=ROOT, env=subprocess_env,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
              for o in outs]
     for p in procs:
@@ -118,17 +117,17 @@ def test_two_subprocesses_give_the_in_process_series_bit_for_bit(first, tmp_path
     texts = [(o / "series.csv").read_bytes() for o in outs]
     assert texts[0] == texts[1]
     ser_sub = _read_series(outs[0] / "series.csv")
-    assert _diff(ser_a, ser_sub) == {}
+    assert series_diff(ser_a, ser_sub) == {}
     res_sub = [json.loads((o / "results.json").read_text()) for o in outs]
     assert _physics(res_sub[0]) == _physics(res_sub[1])
     for k in ("V_t", "V_c", "V_r", "e", "t_c", "steps"):
         assert res_sub[0][k] == res_a[k], k
 
 
-def test_a_1e_15_perturbation_changes_the_series_at_round_off_level(first):
+def test_a_1e_15_perturbation_changes_the_series_at_round_off_level(scene, first):
     res_a, ser_a = first
-    R = SCENE.body.radius
-    res_p, ser_p = _run(SCENE.with_overrides(**{"body.y": SCENE.body.y * (1.0 + 1e-15)}))
+    R = scene.body.radius
+    res_p, ser_p = _run(scene.with_overrides(**{"body.y": scene.body.y * (1.0 + 1e-15)}))
     n = min(ser_a["t"].size, ser_p["t"].size)
     dy = np.max(np.abs(ser_a["y"][:n] - ser_p["y"][:n])) / R
     assert dy > 0.0  # the comparisons above would see a round-off difference

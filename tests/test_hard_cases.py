@@ -30,7 +30,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _support import QUICK, SMALL  # noqa: E402  (tests/ is on sys.path)
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -38,23 +37,24 @@ from core import __main__ as cli
 from core.scene import SceneError, dump_toml
 from core.simulation import Simulation, SimulationError
 
-R = QUICK.body.radius
-ETA = QUICK.contact.eta
-
-
 # --- small eta on a grid that does not resolve it ------------------------------------------------
 
-BANDED_FOR_ETA_0_01 = {  # 5 cells across eta R = 1e-5 m: valid (warned) at eta = 0.01
-    "grid.kind": "banded", "grid.ratio": 1.1,
-    "grid.x_bands": [[0.0, 1.5 * R, 2.0 * R / 30.0]],
-    "grid.y_bands": [[0.0, 2e-5, 2e-6], [0.028, 0.032, 2.0 * R / 15.0]]}
+@pytest.fixture(scope="module")
+def banded_for_eta_0_01(quick_scene) -> dict:
+    """5 cells across eta R = 1e-5 m: valid (warned) at eta = 0.01."""
+    R = quick_scene.body.radius
+    return {"grid.kind": "banded", "grid.ratio": 1.1,
+            "grid.x_bands": [[0.0, 1.5 * R, 2.0 * R / 30.0]],
+            "grid.y_bands": [[0.0, 2e-5, 2e-6], [0.028, 0.032, 2.0 * R / 15.0]]}
 
 
-def test_the_banded_grid_is_valid_at_eta_0_01_and_refused_at_1e_3_naming_the_cells():
-    ok = QUICK.with_overrides(**BANDED_FOR_ETA_0_01)
+def test_the_banded_grid_is_valid_at_eta_0_01_and_refused_at_1e_3_naming_the_cells(
+        quick_scene, banded_for_eta_0_01):
+    R = quick_scene.body.radius
+    ok = quick_scene.with_overrides(**banded_for_eta_0_01)
     assert any("only 5 cells across eta R" in w for w in ok.warnings)
     with pytest.raises(SceneError) as info:
-        QUICK.with_overrides(**BANDED_FOR_ETA_0_01, **{"contact.eta": 1e-3})
+        quick_scene.with_overrides(**banded_for_eta_0_01, **{"contact.eta": 1e-3})
     errs = info.value.errors
     assert len(errs) == 1, errs
     msg = errs[0]
@@ -68,27 +68,29 @@ def test_the_banded_grid_is_valid_at_eta_0_01_and_refused_at_1e_3_naming_the_cel
     assert 'kind = "rebound" with gap_cells >= 20' in msg
 
 
-def test_a_uniform_grid_at_eta_1e_3_is_refused_with_the_ny_needed():
+def test_a_uniform_grid_at_eta_1e_3_is_refused_with_the_ny_needed(quick_scene):
+    R = quick_scene.body.radius
     with pytest.raises(SceneError) as info:
-        QUICK.with_overrides(**{"grid.kind": "uniform", "grid.nx": 100, "grid.ny": 400,
-                                "contact.eta": 1e-3})
+        quick_scene.with_overrides(**{"grid.kind": "uniform", "grid.nx": 100, "grid.ny": 400,
+                                      "contact.eta": 1e-3})
     msg = " ".join(info.value.errors)
     m = re.search(r"ny >= ([0-9_]+)\)", msg)
     assert m, msg
-    height = QUICK.domain.y_max - QUICK.domain.y_min
+    height = quick_scene.domain.y_max - quick_scene.domain.y_min
     assert int(m.group(1).replace("_", "")) == math.ceil(4 * height / (1e-3 * R))
     assert "[grid] ny / [contact] eta" in msg
 
 
-def test_too_few_gap_cells_are_refused_and_few_are_warned():
+def test_too_few_gap_cells_are_refused_and_few_are_warned(quick_scene):
     with pytest.raises(SceneError, match=r"gap_cells = 2: .* at least 4 cells"):
-        QUICK.with_overrides(**{"contact.eta": 1e-3, "grid.gap_cells": 2})
-    s = QUICK.with_overrides(**{"contact.eta": 1e-3, "grid.gap_cells": 10})
+        quick_scene.with_overrides(**{"contact.eta": 1e-3, "grid.gap_cells": 2})
+    s = quick_scene.with_overrides(**{"contact.eta": 1e-3, "grid.gap_cells": 10})
     assert any("gap_cells = 10: fewer than 20 cells across eta R" in w for w in s.warnings)
 
 
-def test_an_under_resolved_scene_file_exits_2_naming_the_cells(tmp_path):
-    bad = QUICK.with_overrides(**BANDED_FOR_ETA_0_01).to_dict()
+def test_an_under_resolved_scene_file_exits_2_naming_the_cells(quick_scene, banded_for_eta_0_01,
+                                                               tmp_path):
+    bad = quick_scene.with_overrides(**banded_for_eta_0_01).to_dict()
     bad["contact"]["eta"] = 1e-3
     path = tmp_path / "bad.toml"
     path.write_text(dump_toml(bad))
@@ -101,8 +103,8 @@ def test_an_under_resolved_scene_file_exits_2_naming_the_cells(tmp_path):
 # --- a forced dt above the stable limit ------------------------------------------------------
 
 @pytest.mark.parametrize("dt", [0.01, 2e-3])
-def test_forced_dt_is_stopped_at_the_first_step_above_the_limit(dt):
-    sim = Simulation.from_scene(SMALL.with_overrides(**{"run.dt": dt}))
+def test_forced_dt_is_stopped_at_the_first_step_above_the_limit(small_scene, dt):
+    sim = Simulation.from_scene(small_scene.with_overrides(**{"run.dt": dt}))
     with pytest.raises(SimulationError) as info:
         sim.run(progress=False)
     exc = info.value
@@ -125,15 +127,26 @@ def test_forced_dt_is_stopped_at_the_first_step_above_the_limit(dt):
 
 # --- bodies released in contact ----------------------------------------------------------------
 
-IN_CONTACT = SMALL.with_overrides(**{"body.y": R + 0.5 * ETA * R, "run.stop": "t_end",
-                                     "run.t_end": 1e-4})
-AT_CUTOFF = SMALL.with_overrides(**{"body.y": (1.0 + ETA) * R, "run.stop": "t_end",
-                                    "run.t_end": 1e-5})
+@pytest.fixture(scope="module")
+def in_contact(small_scene):
+    """Released with a gap of half the cut-off: in contact at t = 0."""
+    R, eta = small_scene.body.radius, small_scene.contact.eta
+    return small_scene.with_overrides(**{"body.y": R + 0.5 * eta * R, "run.stop": "t_end",
+                                         "run.t_end": 1e-4})
 
 
-def test_a_body_released_in_contact_starts_its_contact_at_t0():
-    assert any("released in contact" in w for w in IN_CONTACT.warnings)
-    sim = Simulation.from_scene(IN_CONTACT)
+@pytest.fixture(scope="module")
+def at_cutoff(small_scene):
+    """Released exactly at the cut-off gap eta R."""
+    R, eta = small_scene.body.radius, small_scene.contact.eta
+    return small_scene.with_overrides(**{"body.y": (1.0 + eta) * R, "run.stop": "t_end",
+                                         "run.t_end": 1e-5})
+
+
+def test_a_body_released_in_contact_starts_its_contact_at_t0(in_contact):
+    R = in_contact.body.radius
+    assert any("released in contact" in w for w in in_contact.warnings)
+    sim = Simulation.from_scene(in_contact)
     (ev,) = sim.body.events
     assert ev.kind == "onset" and ev.t == 0.0 and ev.v == 0.0
     assert ev.k_n > 0.0 and sim.body_state.in_contact and sim.body_state.k_n == ev.k_n
@@ -143,21 +156,22 @@ def test_a_body_released_in_contact_starts_its_contact_at_t0():
     assert ev.k_n == pytest.approx(k, rel=1e-12) and ev.t_h == pytest.approx(t_h, rel=1e-12)
     for _ in range(3):  # the spring pushes the body up from rest
         sim.step()
-    assert sim.body_state.v > 0.0 and sim.body_state.y > IN_CONTACT.body.y
+    assert sim.body_state.v > 0.0 and sim.body_state.y > in_contact.body.y
     assert np.all(np.isfinite(sim.state.u)) and sim.body_state.in_contact
 
 
-def test_a_body_released_at_the_cutoff_starts_its_contact_at_the_first_step():
-    sim = Simulation.from_scene(AT_CUTOFF)
-    assert sim.body.contact.gap(AT_CUTOFF.body.y, R) == 0.0 and not sim.body.events
+def test_a_body_released_at_the_cutoff_starts_its_contact_at_the_first_step(at_cutoff):
+    sim = Simulation.from_scene(at_cutoff)
+    R = at_cutoff.body.radius
+    assert sim.body.contact.gap(at_cutoff.body.y, R) == 0.0 and not sim.body.events
     sim.step()
     (ev,) = sim.body.events
     assert ev.kind == "onset" and ev.t == 0.0 and ev.v == 0.0 and ev.k_n > 0.0
     assert sim.body_state.in_contact and sim.body_state.v < 0.0  # sinking into the spring
 
 
-def test_a_body_pushed_out_of_a_contact_it_started_in_has_derived_results():
-    sim = Simulation.from_scene(IN_CONTACT)
+def test_a_body_pushed_out_of_a_contact_it_started_in_has_derived_results(in_contact):
+    sim = Simulation.from_scene(in_contact)
     res = sim.run(progress=False)  # the end event comes after ~3e-5 s
     assert [e.kind for e in sim.body.events] == ["onset", "end"]
     assert res["V_c"] == 0.0 and res["V_r"] > 0.0
@@ -167,8 +181,9 @@ def test_a_body_pushed_out_of_a_contact_it_started_in_has_derived_results():
 # --- the wall check ------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("depth", [0.0, 1e-9, 0.3])
-def test_the_wall_check_fires_when_the_surface_reaches_the_wall(depth):
-    sim = Simulation.from_scene(SMALL)
+def test_the_wall_check_fires_when_the_surface_reaches_the_wall(small_scene, depth):
+    R = small_scene.body.radius
+    sim = Simulation.from_scene(small_scene)
     wall = sim.body.contact.wall_y
     sim.body_state = replace(sim.body_state, y=wall + R * (1.0 - depth), v=-0.1)
     with pytest.raises(SimulationError) as info:
@@ -183,10 +198,11 @@ def test_the_wall_check_fires_when_the_surface_reaches_the_wall(depth):
 
 
 @pytest.mark.parametrize("gap_over_eta_r", [1e-6, 0.5, 1.0, 2.0])
-def test_the_wall_check_is_silent_while_the_gap_is_open(gap_over_eta_r):
-    sim = Simulation.from_scene(SMALL)
+def test_the_wall_check_is_silent_while_the_gap_is_open(small_scene, gap_over_eta_r):
+    R, eta = small_scene.body.radius, small_scene.contact.eta
+    sim = Simulation.from_scene(small_scene)
     wall = sim.body.contact.wall_y
-    sim.body_state = replace(sim.body_state, y=wall + R + gap_over_eta_r * ETA * R)
+    sim.body_state = replace(sim.body_state, y=wall + R + gap_over_eta_r * eta * R)
     sim._check(1e-6)  # in (or above) the contact zone, not at the wall: no error
 
 
@@ -206,9 +222,9 @@ HUGE = [{"cells_per_diameter": 400, "gap_cells": 400, "x_gap_cells_per_radius": 
 
 
 @st.composite
-def bad_scenes(draw):
-    """(scene dict with one defect, fragments the error message must contain)."""
-    d = QUICK.to_dict()
+def bad_scenes(draw, scene):
+    """(``scene``'s dict with one defect, fragments the error message must contain)."""
+    d = scene.to_dict()
     kind = draw(st.sampled_from(["type", "missing", "missing-table", "unknown", "nonpositive",
                                  "nonfinite", "huge"]))
     if kind == "type":
@@ -252,9 +268,9 @@ def _cli_run(path: Path, out: Path) -> tuple[int, str, Path]:
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(bad_scenes())
-def test_bad_scene_files_exit_2_with_one_clear_message_and_no_output(case):
-    d, fragments = case
+@given(st.data())
+def test_bad_scene_files_exit_2_with_one_clear_message_and_no_output(quick_scene, data):
+    d, fragments = data.draw(bad_scenes(quick_scene), label="case")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "BAD.toml"
         path.write_text(dump_toml(d))

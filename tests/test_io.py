@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -37,11 +36,6 @@ from core.scene import load_scene
 from core.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
-QUICK = load_scene(ROOT / "scenes" / "seed-rebound-quick.toml")
-SMALL = QUICK.with_overrides(**{  # cheap: 2720 cells, 46 steps to t = 0.02 s
-    "domain.x_max": 0.006, "domain.y_max": 0.01, "body.y": 0.003,
-    "grid.cells_per_diameter": 8, "grid.gap_cells": 5, "grid.x_gap_cells_per_radius": 20,
-    "run.t_end": 0.02})
 CU, CV, CP = (0.3, -1.7, 2.9), (-0.4, 1.3, 0.6), (5.0, -2.0, 7.0)  # a + b x + c y
 RHO_F = 998.0
 
@@ -264,11 +258,11 @@ def _stepped(scene, n, out=None, writer_kw=None, restart_from=None):
     return sim, fw
 
 
-def test_field_writer_steps_files_and_restart(tmp_path):
-    twin, _ = _stepped(SMALL, 12)
+def test_field_writer_steps_files_and_restart(small_scene, tmp_path):
+    twin, _ = _stepped(small_scene, 12)
     t = twin.series["t"]
     t_snap = 0.5 * (t[6] + t[7])  # between steps 7 and 8: written at step 8
-    scene = SMALL.with_overrides(**{"output.fields_every": 5, "output.vtk": True,
+    scene = small_scene.with_overrides(**{"output.fields_every": 5, "output.vtk": True,
                                     "output.snapshot_times": [0.0, t_snap]})
     sim, fw = _stepped(scene, 12, tmp_path, {"png_kw": {"backend": "matplotlib"}})
     assert io.field_writer(sim, tmp_path) is fw  # one writer per simulation
@@ -285,7 +279,7 @@ def test_field_writer_steps_files_and_restart(tmp_path):
         "snap_00_step_0000000.png", "snap_01_step_0000008.png"]
     st, meta = io.read_fields_npz(tmp_path / "fields" / "step_0000010.npz")
     assert st.step == 10 and st.t == t[9] and np.array_equal(meta["x_faces"], sim.grid.x.faces)
-    assert meta["body"][2] == SMALL.body.radius
+    assert meta["body"][2] == small_scene.body.radius
     pvd = io.PvdCollection.read(tmp_path / "fields.pvd")
     assert [e[1] for e in pvd] == [f"fields/step_{k:07d}.vtr" for k in steps]
     assert [e[0] for e in pvd] == [0.0, t[4], t[7], t[9]]
@@ -300,21 +294,25 @@ def test_field_writer_steps_files_and_restart(tmp_path):
 
 # --- command line ---------------------------------------------------------------------------------
 
-def _cli(*args, timeout=300):
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return subprocess.run([sys.executable, "-m", "core", *map(str, args)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=timeout, env=env)
+@pytest.fixture
+def core_cli(subprocess_env):
+    """``core_cli(*args, timeout=300)``: ``python -m core *args`` in a child process."""
+    def run(*args, timeout=300):
+        return subprocess.run([sys.executable, "-m", "core", *map(str, args)], cwd=ROOT,
+                              capture_output=True, text=True, timeout=timeout,
+                              env=subprocess_env)
+
+    return run
 
 
-def test_cli_bad_scene_exits_2_naming_the_key(tmp_path, capsys):
+def test_cli_bad_scene_exits_2_naming_the_key(quick_scene, core_cli, tmp_path, capsys):
     from core.__main__ import main
 
     text = (ROOT / "scenes" / "seed-rebound-quick.toml").read_text()
     bad = tmp_path / "bad.toml"
     bad.write_text(text.replace("radius = 0.001", "radius = -0.001"))
     out = tmp_path / "out"
-    p = _cli("run", bad, "--out", out, "--no-progress")  # a real process: no traceback
+    p = core_cli("run", bad, "--out", out, "--no-progress")  # a real process: no traceback
     assert p.returncode == 2
     assert "[body] radius" in p.stderr and "-0.001" in p.stderr
     assert "Traceback" not in p.stderr and p.stdout == ""
@@ -323,10 +321,10 @@ def test_cli_bad_scene_exits_2_naming_the_key(tmp_path, capsys):
     typo.write_text(text.replace("cfl = 0.5", "cfll = 0.5"))
     cases = [(["check", typo], "cfll"),
              (["run", typo, "--out", out], "cfll"),
-             (["run", QUICK.source, "--out", out, "--fields-every", "-3"],
+             (["run", quick_scene.source, "--out", out, "--fields-every", "-3"],
               "[output] fields_every"),
              (["run", tmp_path / "missing.toml", "--out", out], "cannot read the file"),
-             (["run", QUICK.source], "--out")]  # a usage error
+             (["run", quick_scene.source], "--out")]  # a usage error
     for argv, named in cases:
         try:
             code = main([str(a) for a in argv])
@@ -340,12 +338,12 @@ def test_cli_bad_scene_exits_2_naming_the_key(tmp_path, capsys):
     assert "warning: [grid] gap_cells" in capsys.readouterr().out
 
 
-def test_cli_run_restart_and_refusal(tmp_path):
+def test_cli_run_restart_and_refusal(small_scene, core_cli, tmp_path):
     scene = tmp_path / "small.toml"
     # stop = "t_end": t_end is this scene's stop condition, the run finishes (exit 0)
-    scene.write_text(SMALL.with_overrides(**{"run.stop": "t_end"}).to_toml())
+    scene.write_text(small_scene.with_overrides(**{"run.stop": "t_end"}).to_toml())
     out = tmp_path / "out"
-    p = _cli("run", scene, "--out", out, "--no-progress", "--fields-every", "20", "--vtk",
+    p = core_cli("run", scene, "--out", out, "--no-progress", "--fields-every", "20", "--vtk",
              "--checkpoint-every", "20")
     assert p.returncode == 0, p.stderr
     assert "Scene 'seed-rebound-quick'" in p.stdout and "Estimated V_t" in p.stdout
@@ -353,7 +351,7 @@ def test_cli_run_restart_and_refusal(tmp_path):
         assert key in p.stdout
     res = json.loads((out / "results.json").read_text())
     assert res["status"] == "finished" and res["message"] == "t_end"
-    assert res["t"] == pytest.approx(SMALL.run.t_end, rel=1e-12)
+    assert res["t"] == pytest.approx(small_scene.run.t_end, rel=1e-12)
     ser = io.read_series_csv(out / "series.csv")
     assert ser["t"].size == res["steps"] and ser["t"][-1] == res["t"]
     assert (out / "checkpoint.npz").exists() and load_scene(out / "scene.toml").hash() == \
@@ -365,7 +363,7 @@ def test_cli_run_restart_and_refusal(tmp_path):
     assert all((out / e[1]).exists() for e in pvd)
     assert pvd[-1][0] == res["t"]
     # resume from the last checkpoint: same end, same steps
-    p = _cli("run", scene, "--out", out, "--no-progress", "--restart", "--fields-every",
+    p = core_cli("run", scene, "--out", out, "--no-progress", "--restart", "--fields-every",
              "20", "--vtk", "--checkpoint-every", "20")
     assert p.returncode == 0, p.stderr
     assert f"Resuming from {out / 'checkpoint.npz'}: step {every[-1]}," in p.stdout
@@ -376,18 +374,18 @@ def test_cli_run_restart_and_refusal(tmp_path):
         f"fields/step_{k:07d}.vtr" for k in written]  # truncated at the restart, rewritten
     # another scene's checkpoint is refused
     other = tmp_path / "other.toml"
-    other.write_text(SMALL.with_overrides(**{"body.density": 7000.0}).to_toml())
-    p = _cli("run", other, "--out", out, "--restart", "--no-progress")
+    other.write_text(small_scene.with_overrides(**{"body.density": 7000.0}).to_toml())
+    p = core_cli("run", other, "--out", out, "--restart", "--no-progress")
     assert p.returncode == 2 and "another scene" in p.stderr
 
 
 # --- atomic writes (core/atomic.py) ---------------------------------------------------------
 
-def test_a_writer_that_fails_half_way_leaves_the_old_file_and_no_temporary(tmp_path,
+def test_a_writer_that_fails_half_way_leaves_the_old_file_and_no_temporary(small_scene, tmp_path,
                                                                          monkeypatch):
     """checkpoint.npz, series.csv and the fields go through core/atomic.py: a writer that
     dies half-way (disk full, a kill) leaves the previous file as it was and nothing else."""
-    sim = Simulation.from_scene(SMALL)
+    sim = Simulation.from_scene(small_scene)
     sim.record(sim.step())
     ckpt, csv = tmp_path / "checkpoint.npz", tmp_path / "series.csv"
     sim.save_checkpoint(ckpt)

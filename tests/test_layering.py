@@ -13,8 +13,6 @@ import ast
 import fnmatch
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 
 # theory module -> the core modules allowed to import it (glob patterns: the scene module
@@ -69,6 +67,14 @@ def _top(name: str) -> str:
     return name.split(".")[0]
 
 
+def pytest_generate_tests(metafunc):
+    """One test per module of core and of theory, listed when the tests are collected (not
+    when this module is imported)."""
+    for arg, package in (("core_module", "core"), ("theory_module", "theory")):
+        if arg in metafunc.fixturenames:
+            metafunc.parametrize(arg, _modules(package), ids=lambda p: p.name)
+
+
 def test_the_packages_exist():
     assert _modules("core") and _modules("theory")
     assert {_module_name(p) for p in _modules("theory")} >= {
@@ -83,10 +89,9 @@ def test_imports_are_read_inside_functions_too(tmp_path):
     assert imported_modules(f) == {"numpy", "theory.seed", "core.grid"}
 
 
-@pytest.mark.parametrize("path", _modules("core"), ids=lambda p: p.name)
-def test_core_imports_no_verification_benchmarks_and_only_the_argued_theory(path):
-    name = _module_name(path)
-    mods = imported_modules(path)
+def test_core_imports_no_verification_benchmarks_and_only_the_argued_theory(core_module):
+    name = _module_name(core_module)
+    mods = imported_modules(core_module)
     assert not {m for m in mods if _top(m) in ("verification", "benchmarks")}, name
     for m in sorted(m for m in mods if _top(m) == "theory"):
         allowed = CORE_MAY_IMPORT.get(m)
@@ -95,10 +100,9 @@ def test_core_imports_no_verification_benchmarks_and_only_the_argued_theory(path
             f"{name} imports {m}; only {', '.join(allowed)} may (theory/__init__.py)")
 
 
-@pytest.mark.parametrize("path", _modules("theory"), ids=lambda p: p.name)
-def test_theory_imports_no_verification_benchmarks_and_core_only_where_argued(path):
-    name = _module_name(path)
-    mods = imported_modules(path)
+def test_theory_imports_no_verification_benchmarks_and_core_only_where_argued(theory_module):
+    name = _module_name(theory_module)
+    mods = imported_modules(theory_module)
     assert not {m for m in mods if _top(m) in ("verification", "benchmarks")}, name
     for m in sorted(m for m in mods if _top(m) == "core"):
         assert name in THEORY_MAY_IMPORT.get(m, ()), (

@@ -14,15 +14,10 @@ from pathlib import Path
 import pytest
 
 import verification.report as report_mod
-from verification import case as case_mod
 from verification.case import register
 from verification.diff import diff_results
-from verification.report import build_report
 
 RUNS: Counter[str] = Counter()  # how many times each fake case body ran
-# where the fake cases say they live: a module of the tiny project (``dirs``) that imports
-# its core, so that their inputs follow that core as a real case's follow the real one
-FAKE_HOME = "verification.cases.fake_home"
 
 
 def fake_conv(ctx):
@@ -56,41 +51,16 @@ def fake_boom(ctx):
 
 
 @pytest.fixture
-def fakes():
-    """Register the fake cases in the global registry for one test, then restore it."""
-    saved = dict(case_mod._REGISTRY)
+def fakes(case_registry, fake_home):
+    """The fake cases, registered for one test (said to live in the tiny project)."""
     RUNS.clear()
     register("fake-conv", title="Fake convergence", reference="`e = C h^2` (synthetic)",
              params={"quick": {"n": [8, 16, 32]}, "full": {"n": [8, 16, 32, 64]}},
              headline="observed_order", tolerances={"noise": {"rel": 0.5}})(fake_conv)
     register("fake-threshold", title="Fake threshold", reference="none: a test double",
              params={"quick": {"x": 0.1}, "full": {"x": 0.1}})(fake_threshold)
-    cases = {k: dataclasses.replace(case_mod._REGISTRY[k], module=FAKE_HOME)
-             for k in ("fake-conv", "fake-threshold")}
-    yield cases
-    case_mod._REGISTRY.clear()
-    case_mod._REGISTRY.update(saved)
-
-
-@pytest.fixture
-def dirs(tmp_path):
-    """Reports and cache folders, and a tiny project root (pyproject, core/, no git) so that
-    the inputs hashes do not depend on the real core/, which others edit concurrently."""
-    root = tmp_path / "project"
-    (root / "core").mkdir(parents=True)
-    (root / "verification" / "cases").mkdir(parents=True)
-    (root / "pyproject.toml").write_text('[project]\nname = "x"\nversion = "0.1.0"\n')
-    for package in ("core", "verification", "verification/cases"):
-        (root / package / "__init__.py").write_text("")
-    (root / "core" / "solver.py").write_text("ANSWER = 42\n")
-    (root / "verification" / "cases" / "fake_home.py").write_text("from core import solver\n")
-    return {"reports_dir": tmp_path / "reports", "cache_dir": tmp_path / "cache", "root": root}
-
-
-def build(cases, dirs, **kw):
-    kw.setdefault("progress", False)
-    kw.setdefault("echo", None)
-    return build_report(kw.pop("tier", "quick"), cases=cases, **dirs, **kw)
+    return {k: dataclasses.replace(case_registry[k], module=fake_home)
+            for k in ("fake-conv", "fake-threshold")}
 
 
 def with_params(case, **quick):
@@ -106,9 +76,9 @@ def temp_leftovers(reports_dir: Path) -> list[str]:
 # schema
 
 
-def test_results_json_schema_and_layout(fakes, dirs):
-    out = build(fakes, dirs)
-    folder = dirs["reports_dir"] / "v0.1.0"
+def test_results_json_schema_and_layout(fakes, report_dirs, build_quietly):
+    out = build_quietly(fakes, report_dirs)
+    folder = report_dirs["reports_dir"] / "v0.1.0"
     assert out.folder == folder
     for name in ("report.md", "report.html", "results.json", "provenance.json"):
         assert (folder / name).is_file(), name
@@ -155,9 +125,9 @@ def test_results_json_schema_and_layout(fakes, dirs):
         assert c["wall_time_s"] == res["cases"][cid]["wall_time_s"]
 
 
-def test_report_shows_summary_sections_and_failed_criteria(fakes, dirs):
+def test_report_shows_summary_sections_and_failed_criteria(fakes, report_dirs, build_quietly):
     cases = dict(fakes, **{"fake-threshold": with_params(fakes["fake-threshold"], x=0.9)})
-    out = build(cases, dirs)
+    out = build_quietly(cases, report_dirs)
     assert out.exit_code == 1 and not out.passed
     md = (out.folder / "report.md").read_text()
     summary = md.index("## Summary")
@@ -211,11 +181,11 @@ def test_diff_reports_moved_metric_changed_verdict_added_removed():
                             _doc({"a": _rec(True, {"m": 1.0})})).empty
 
 
-def test_diff_between_two_built_reports(fakes, dirs):
-    build(fakes, dirs)
+def test_diff_between_two_built_reports(fakes, report_dirs, build_quietly):
+    build_quietly(fakes, report_dirs)
     cases = {"fake-conv": with_params(fakes["fake-conv"], c=4.0, noise=1.2),
              "fake-threshold": with_params(fakes["fake-threshold"], x=0.9)}
-    out = build(cases, dirs)
+    out = build_quietly(cases, report_dirs)
     d = out.diff
     assert {(m.case, m.metric) for m in d.metrics} == {("fake-conv", "max_error"),
                                                        ("fake-threshold", "x")}
@@ -232,15 +202,15 @@ def test_diff_between_two_built_reports(fakes, dirs):
 # cache
 
 
-def test_cache_hit_miss_and_fresh(fakes, dirs):
-    first = build(fakes, dirs)
+def test_cache_hit_miss_and_fresh(fakes, report_dirs, build_quietly):
+    first = build_quietly(fakes, report_dirs)
     assert RUNS == {"fake-conv": 1, "fake-threshold": 1}
     assert sorted(first.ran) == ["fake-conv", "fake-threshold"] and first.cached == []
     h = first.results["cases"]["fake-conv"]["inputs_hash"]
-    assert (dirs["cache_dir"] / h / "record.json").is_file()
-    assert (dirs["cache_dir"] / h / "figures" / "fake-conv.png").is_file()
+    assert (report_dirs["cache_dir"] / h / "record.json").is_file()
+    assert (report_dirs["cache_dir"] / h / "figures" / "fake-conv.png").is_file()
 
-    second = build(fakes, dirs)  # nothing changed: both from the cache
+    second = build_quietly(fakes, report_dirs)  # nothing changed: both from the cache
     assert RUNS == {"fake-conv": 1, "fake-threshold": 1}
     assert sorted(second.cached) == ["fake-conv", "fake-threshold"]
     rec = second.results["cases"]["fake-conv"]
@@ -254,42 +224,42 @@ def test_cache_hit_miss_and_fresh(fakes, dirs):
 
     # editing one case's inputs runs that case only
     cases = dict(fakes, **{"fake-threshold": with_params(fakes["fake-threshold"], x=0.2)})
-    third = build(cases, dirs)
+    third = build_quietly(cases, report_dirs)
     assert RUNS == {"fake-conv": 1, "fake-threshold": 2}
     assert third.ran == ["fake-threshold"] and third.cached == ["fake-conv"]
 
-    fresh = build(cases, dirs, fresh=True)
+    fresh = build_quietly(cases, report_dirs, fresh=True)
     assert RUNS == {"fake-conv": 2, "fake-threshold": 3}
     assert sorted(fresh.ran) == ["fake-conv", "fake-threshold"]
 
     # a change in the core they import is a change of every case's inputs
-    (dirs["root"] / "core" / "solver.py").write_text("ANSWER = 43\n")
-    again = build(cases, dirs)
+    (report_dirs["root"] / "core" / "solver.py").write_text("ANSWER = 43\n")
+    again = build_quietly(cases, report_dirs)
     assert RUNS == {"fake-conv": 3, "fake-threshold": 4} and again.cached == []
 
 
-def test_tier_is_part_of_the_inputs_hash(fakes, dirs):
-    q = build(fakes, dirs)
-    f = build(fakes, dirs, tier="full")
+def test_tier_is_part_of_the_inputs_hash(fakes, report_dirs, build_quietly):
+    q = build_quietly(fakes, report_dirs)
+    f = build_quietly(fakes, report_dirs, tier="full")
     assert RUNS == {"fake-conv": 2, "fake-threshold": 2}
     assert q.results["cases"]["fake-conv"]["inputs_hash"] != \
         f.results["cases"]["fake-conv"]["inputs_hash"]
     assert f.diff.tier_changed
 
 
-def test_cases_that_raise_are_reported_failed_and_not_cached(fakes, dirs):
+def test_cases_that_raise_are_reported_failed_and_not_cached(fakes, report_dirs, build_quietly):
     def broken(ctx):
         RUNS["broken"] += 1
         raise RuntimeError("solver diverged")
 
     cases = dict(fakes, broken=dataclasses.replace(fakes["fake-threshold"], id="broken",
                                                     run=broken))
-    out = build(cases, dirs)
+    out = build_quietly(cases, report_dirs)
     rec = out.results["cases"]["broken"]
     assert rec["passed"] is False and "solver diverged" in rec["error"]
     md = (out.folder / "report.md").read_text()
     assert "RuntimeError: solver diverged" in md and "```text" in md
-    build(cases, dirs)
+    build_quietly(cases, report_dirs)
     assert RUNS["broken"] == 2 and RUNS["fake-threshold"] == 1
 
 
@@ -297,10 +267,10 @@ def test_cases_that_raise_are_reported_failed_and_not_cached(fakes, dirs):
 # subset merge
 
 
-def test_subset_run_merges_the_other_cases(fakes, dirs):
-    build(fakes, dirs)
+def test_subset_run_merges_the_other_cases(fakes, report_dirs, build_quietly):
+    build_quietly(fakes, report_dirs)
     cases = dict(fakes, **{"fake-threshold": with_params(fakes["fake-threshold"], x=0.3)})
-    out = build(cases, dirs, ids=["fake-threshold"])
+    out = build_quietly(cases, report_dirs, ids=["fake-threshold"])
     assert out.selected == ["fake-threshold"] and out.ran == ["fake-threshold"]
     assert out.kept == ["fake-conv"] and RUNS["fake-conv"] == 1
     res = out.results["cases"]
@@ -312,7 +282,7 @@ def test_subset_run_merges_the_other_cases(fakes, dirs):
     md = (out.folder / "report.md").read_text()
     assert "kept from the previous run" in md and "ran now" in md
     with pytest.raises(ValueError, match="unknown case"):
-        build(cases, dirs, ids=["nope"])
+        build_quietly(cases, report_dirs, ids=["nope"])
 
 
 # ---------------------------------------------------------------------------------------
@@ -323,22 +293,23 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
 
 
-def test_interrupted_case_run_leaves_previous_report_intact(fakes, dirs):
-    build(fakes, dirs)
-    published = dirs["reports_dir"] / "v0.1.0"
+def test_interrupted_case_run_leaves_previous_report_intact(fakes, report_dirs, build_quietly):
+    build_quietly(fakes, report_dirs)
+    published = report_dirs["reports_dir"] / "v0.1.0"
     before = _snapshot(published)
     cases = dict(fakes, **{"fake-threshold": dataclasses.replace(
         with_params(fakes["fake-threshold"], x=0.4), run=fake_boom)})
     with pytest.raises(KeyboardInterrupt):
-        build(cases, dirs)
+        build_quietly(cases, report_dirs)
     assert RUNS["fake-boom"] == 1
     assert _snapshot(published) == before
-    assert temp_leftovers(dirs["reports_dir"]) == []
+    assert temp_leftovers(report_dirs["reports_dir"]) == []
 
 
-def test_crash_in_writer_leaves_previous_report_intact(fakes, dirs, monkeypatch):
-    build(fakes, dirs)
-    published = dirs["reports_dir"] / "v0.1.0"
+def test_crash_in_writer_leaves_previous_report_intact(fakes, report_dirs, build_quietly,
+                                                       monkeypatch, tmp_path):
+    build_quietly(fakes, report_dirs)
+    published = report_dirs["reports_dir"] / "v0.1.0"
     before = _snapshot(published)
 
     def crash(*a, **k):
@@ -347,24 +318,24 @@ def test_crash_in_writer_leaves_previous_report_intact(fakes, dirs, monkeypatch)
     monkeypatch.setattr(report_mod, "markdown_to_html", crash)
     cases = dict(fakes, **{"fake-threshold": with_params(fakes["fake-threshold"], x=0.9)})
     with pytest.raises(OSError, match="disk full"):
-        build(cases, dirs)
+        build_quietly(cases, report_dirs)
     assert _snapshot(published) == before
-    assert temp_leftovers(dirs["reports_dir"]) == []
+    assert temp_leftovers(report_dirs["reports_dir"]) == []
     # a first report that crashes publishes nothing at all
     with pytest.raises(OSError):
-        build(cases, {**dirs, "reports_dir": dirs["reports_dir"].parent / "r2"})
-    assert [p.name for p in (dirs["reports_dir"].parent / "r2").iterdir()] == []
+        build_quietly(cases, {**report_dirs, "reports_dir": tmp_path / "r2"})
+    assert [p.name for p in (tmp_path / "r2").iterdir()] == []
 
 
-def test_kill_between_the_two_renames_is_recovered(fakes, dirs):
-    build(fakes, dirs)
-    reports = dirs["reports_dir"]
+def test_kill_between_the_two_renames_is_recovered(fakes, report_dirs, build_quietly):
+    build_quietly(fakes, report_dirs)
+    reports = report_dirs["reports_dir"]
     # the state a kill between "rename old away" and "rename new in" leaves behind
     dead_pid = 2**31 - 2  # above any pid_max (at most 2^22 on Linux)
     (reports / "v0.1.0").rename(reports / f".v0.1.0.old-{dead_pid}")
     (reports / f".v0.1.0.tmp-{dead_pid}").mkdir()
     before = _snapshot(reports / f".v0.1.0.old-{dead_pid}")
-    out = build(fakes, dirs, ids=["fake-threshold"])
+    out = build_quietly(fakes, report_dirs, ids=["fake-threshold"])
     assert temp_leftovers(reports) == []
     assert out.kept == ["fake-conv"]  # the restored report was merged from
     assert _snapshot(out.folder)["figures/fake-conv.png"] == before["figures/fake-conv.png"]
@@ -374,8 +345,8 @@ def test_kill_between_the_two_renames_is_recovered(fakes, dirs):
 # html, index, versions, command line
 
 
-def test_html_is_self_contained(fakes, dirs):
-    out = build(fakes, dirs)
+def test_html_is_self_contained(fakes, report_dirs, build_quietly):
+    out = build_quietly(fakes, report_dirs)
     text = (out.folder / "report.html").read_text()
     assert "<style>" in text
     assert not re.search(r"<(link|script)\b", text, re.IGNORECASE)
@@ -388,25 +359,25 @@ def test_html_is_self_contained(fakes, dirs):
     assert "<table>" in text and "T-FAKE-1" in text
 
 
-def test_index_lists_versions_and_diff_uses_previous_version(fakes, dirs):
-    build(fakes, dirs, version="0.0.9")
+def test_index_lists_versions_and_diff_uses_previous_version(fakes, report_dirs, build_quietly):
+    build_quietly(fakes, report_dirs, version="0.0.9")
     cases = dict(fakes, **{"fake-threshold": with_params(fakes["fake-threshold"], x=0.9)})
-    out = build(cases, dirs, version="0.1.0")
+    out = build_quietly(cases, report_dirs, version="0.1.0")
     assert out.diff.previous["version"] == "0.0.9"
     assert [v.case for v in out.diff.verdicts] == ["fake-threshold"]
-    index = (dirs["reports_dir"] / "index.md").read_text()
+    index = (report_dirs["reports_dir"] / "index.md").read_text()
     rows = [line for line in index.splitlines() if re.match(r"\| v\d", line)]
     assert [r.split("|")[1].strip() for r in rows] == ["v0.1.0", "v0.0.9"]
     assert "1 passed / 2 cases" in rows[0] and "2 passed / 2 cases" in rows[1]
     assert "| quick |" in rows[0] and "[html](v0.1.0/report.html)" in rows[0]
 
 
-def test_command_line_report_and_run(fakes, dirs, monkeypatch, tmp_path, capsys):
+def test_command_line_report_and_run(fakes, report_dirs, monkeypatch, tmp_path, capsys):
     from verification.__main__ import main
 
     monkeypatch.setattr(report_mod, "discover", lambda: dict(fakes))
-    args = ["report", "--reports-dir", str(dirs["reports_dir"]), "--cache-dir",
-            str(dirs["cache_dir"]), "--raw-dir", str(tmp_path / "raw"), "--no-progress"]
+    args = ["report", "--reports-dir", str(report_dirs["reports_dir"]), "--cache-dir",
+            str(report_dirs["cache_dir"]), "--raw-dir", str(tmp_path / "raw"), "--no-progress"]
     assert main(args) == 0
     assert "PASS  fake-conv" in capsys.readouterr().out
     assert main([*args, "--cases", "nope"]) == 2
@@ -415,7 +386,7 @@ def test_command_line_report_and_run(fakes, dirs, monkeypatch, tmp_path, capsys)
     assert main([*args, "--cases", "fake-threshold"]) == 1  # failed, report still written
     from verification.provenance import package_version  # the CLI uses the real one
 
-    res = json.loads((dirs["reports_dir"] / f"v{package_version()}" / "results.json")
+    res = json.loads((report_dirs["reports_dir"] / f"v{package_version()}" / "results.json")
                      .read_text())
     assert res["cases"]["fake-threshold"]["passed"] is False
     assert res["cases"]["fake-conv"]["status"] == "kept"
@@ -443,19 +414,14 @@ def test_provenance_of_the_real_repository():
     assert prov.dependency_versions()["numpy"]
 
 
-def test_git_info_names_the_changed_paths_exactly(tmp_path):
-    import subprocess
-
+def test_git_info_names_the_changed_paths_exactly(git, tmp_path):
     from verification.provenance import git_info
 
-    def git(*a):
-        subprocess.run(["git", *a], cwd=tmp_path, check=True, capture_output=True)
-
-    git("init", "-q")
+    git(tmp_path, "init", "-q")
     for name in ("README.md", "b.py"):
         (tmp_path / name).write_text("x\n")
-    git("add", ".")
-    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    git(tmp_path, "add", ".")
+    git(tmp_path, "commit", "-qm", "init")
     (tmp_path / "README.md").write_text("y\n")  # " M README.md": leading blank in porcelain
     (tmp_path / "reports").mkdir()
     (tmp_path / "reports" / "r.md").write_text("report\n")  # reports/ never makes it dirty

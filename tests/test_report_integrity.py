@@ -9,17 +9,14 @@ from __future__ import annotations
 import json
 import math
 import shutil
-import subprocess
 from collections import Counter
 from pathlib import Path
 
 import pytest
 
-from verification import case as case_mod
 from verification import diff as diff_mod
 from verification.case import register
 from verification.diff import diff_results, to_markdown
-from verification.report import build_report
 from verification.tables import write_table
 
 RUNS: Counter[str] = Counter()
@@ -49,33 +46,14 @@ def fake_plain(ctx):
 
 
 @pytest.fixture
-def fakes():
-    saved = dict(case_mod._REGISTRY)
+def fakes(case_registry):
+    """The fake cases, registered for one test (they live in this module)."""
     RUNS.clear()
     register("fake-plot", title="Fake plot", reference="none: a test double",
              params={"quick": {"x": 0.1}, "full": {"x": 0.1}})(fake_plot)
     register("fake-plain", title="Fake plain", reference="none: a test double",
              params={"quick": {"y": 1.0}, "full": {"y": 1.0}})(fake_plain)
-    yield {k: case_mod._REGISTRY[k] for k in ("fake-plot", "fake-plain")}
-    case_mod._REGISTRY.clear()
-    case_mod._REGISTRY.update(saved)
-
-
-@pytest.fixture
-def dirs(tmp_path):
-    """A tiny project root (pyproject, core/), so the hashes do not follow the real tree."""
-    root = tmp_path / "project"
-    (root / "core").mkdir(parents=True)
-    (root / "verification").mkdir()
-    (root / "pyproject.toml").write_text('[project]\nname = "x"\nversion = "0.1.0"\n')
-    (root / "core" / "solver.py").write_text("ANSWER = 42\n")
-    return {"reports_dir": tmp_path / "reports", "cache_dir": tmp_path / "cache", "root": root}
-
-
-def build(cases, dirs, **kw):
-    kw.setdefault("progress", False)
-    kw.setdefault("echo", None)
-    return build_report(kw.pop("tier", "quick"), cases=cases, **dirs, **kw)
+    return {k: case_registry[k] for k in ("fake-plot", "fake-plain")}
 
 
 def damage(folder: Path) -> None:
@@ -94,40 +72,40 @@ def published_files(folder: Path) -> dict[str, bytes]:
 # 1. content hashes of cached and kept files
 
 
-def test_damaged_cache_entry_is_recomputed_not_published(fakes, dirs):
-    first = build(fakes, dirs)
+def test_damaged_cache_entry_is_recomputed_not_published(fakes, report_dirs, build_quietly):
+    first = build_quietly(fakes, report_dirs)
     good = published_files(first.folder)
     key = first.results["cases"]["fake-plot"]["inputs_hash"]
-    damage(dirs["cache_dir"] / key)
+    damage(report_dirs["cache_dir"] / key)
     said: list[str] = []
-    second = build(fakes, dirs, echo=said.append)
+    second = build_quietly(fakes, report_dirs, echo=said.append)
     assert RUNS["fake-plot"] == 2 and RUNS["fake-plain"] == 1
     assert second.ran == ["fake-plot"] and second.cached == ["fake-plain"]
     assert ("cache entry for fake-plot is damaged (tables/T-PLOT-1.csv: hash mismatch; "
             "figures/fake-plot.png: hash mismatch): recomputing") in said
     assert published_files(second.folder) == good
     # the recomputed result repaired the cache entry
-    third = build(fakes, dirs)
+    third = build_quietly(fakes, report_dirs)
     assert sorted(third.cached) == ["fake-plain", "fake-plot"] and RUNS["fake-plot"] == 2
-    meta = json.loads((dirs["cache_dir"] / key / "meta.json").read_text())
+    meta = json.loads((report_dirs["cache_dir"] / key / "meta.json").read_text())
     assert set(meta["files"]) == {"figures/fake-plot.png", "tables/T-PLOT-1.csv",
                                   "tables/T-PLOT-1.md", "tables/T-PLOT-1.tex"}
     assert all(len(h) == 64 for h in meta["files"].values())
 
 
-def test_cache_entry_with_a_missing_file_or_no_hashes_is_a_miss(fakes, dirs):
+def test_cache_entry_with_a_missing_file_or_no_hashes_is_a_miss(fakes, report_dirs, build_quietly):
     from verification.cache import CaseCache
 
-    first = build(fakes, dirs)
+    first = build_quietly(fakes, report_dirs)
     key = first.results["cases"]["fake-plot"]["inputs_hash"]
-    cache = CaseCache(dirs["cache_dir"])
-    (dirs["cache_dir"] / key / "tables" / "T-PLOT-1.tex").unlink()
+    cache = CaseCache(report_dirs["cache_dir"])
+    (report_dirs["cache_dir"] / key / "tables" / "T-PLOT-1.tex").unlink()
     entry, problem = cache.lookup(key)
     assert entry is None and problem == "tables/T-PLOT-1.tex: missing"
-    build(fakes, dirs)
+    build_quietly(fakes, report_dirs)
     assert RUNS["fake-plot"] == 2
     # an entry written before content hashes existed cannot be trusted either
-    meta_path = dirs["cache_dir"] / key / "meta.json"
+    meta_path = report_dirs["cache_dir"] / key / "meta.json"
     meta = json.loads(meta_path.read_text())
     del meta["files"]
     meta_path.write_text(json.dumps(meta))
@@ -136,12 +114,12 @@ def test_cache_entry_with_a_missing_file_or_no_hashes_is_a_miss(fakes, dirs):
     assert cache.lookup("0" * 20) == (None, None)  # a plain miss is not damage
 
 
-def test_damaged_kept_case_is_taken_from_the_cache_or_recomputed(fakes, dirs):
-    first = build(fakes, dirs)
+def test_damaged_kept_case_is_taken_from_the_cache_or_recomputed(fakes, report_dirs, build_quietly):
+    first = build_quietly(fakes, report_dirs)
     good = published_files(first.folder)
     damage(first.folder)  # the published report, not the cache
     said: list[str] = []
-    out = build(fakes, dirs, ids=["fake-plain"], echo=said.append)
+    out = build_quietly(fakes, report_dirs, ids=["fake-plain"], echo=said.append)
     assert out.kept == [] and out.cached == ["fake-plain", "fake-plot"]
     assert ("published fake-plot is damaged (tables/T-PLOT-1.csv: hash mismatch; "
             "figures/fake-plot.png: hash mismatch): taking it from the cache") in said
@@ -149,9 +127,9 @@ def test_damaged_kept_case_is_taken_from_the_cache_or_recomputed(fakes, dirs):
 
     # damaged report and no cache: the case runs again
     damage(out.folder)
-    shutil.rmtree(dirs["cache_dir"])
+    shutil.rmtree(report_dirs["cache_dir"])
     said.clear()
-    out = build(fakes, dirs, ids=["fake-plain"], echo=said.append)
+    out = build_quietly(fakes, report_dirs, ids=["fake-plain"], echo=said.append)
     assert "fake-plot" in out.ran and out.results["cases"]["fake-plot"]["status"] == "ran"
     assert RUNS["fake-plot"] == 2
     assert any(s.startswith("published fake-plot is damaged") and s.endswith("recomputing")
@@ -159,7 +137,7 @@ def test_damaged_kept_case_is_taken_from_the_cache_or_recomputed(fakes, dirs):
     assert published_files(out.folder) == good
 
     # an intact kept case is kept
-    out = build(fakes, dirs, ids=["fake-plain"])
+    out = build_quietly(fakes, report_dirs, ids=["fake-plain"])
     assert out.kept == ["fake-plot"] and RUNS["fake-plot"] == 2
 
 
@@ -167,18 +145,13 @@ def test_damaged_kept_case_is_taken_from_the_cache_or_recomputed(fakes, dirs):
 # 2. per-case commit
 
 
-def git(root: Path, *args: str) -> str:
-    return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
-                          cwd=root, check=True, capture_output=True, text=True).stdout.strip()
-
-
-def test_each_case_records_the_commit_it_was_computed_at(fakes, dirs):
-    root = dirs["root"]
+def test_each_case_records_the_commit_it_was_computed_at(fakes, report_dirs, build_quietly, git):
+    root = report_dirs["root"]
     git(root, "init", "-q")
     git(root, "add", ".")
     git(root, "commit", "-qm", "one")
     first_commit = git(root, "rev-parse", "HEAD")
-    first = build(fakes, dirs)
+    first = build_quietly(fakes, report_dirs)
     for rec in first.results["cases"].values():
         assert rec["computed_commit"] == first_commit and rec["computed_dirty"] is False
     md = (first.folder / "report.md").read_text()
@@ -188,7 +161,7 @@ def test_each_case_records_the_commit_it_was_computed_at(fakes, dirs):
     git(root, "add", ".")
     git(root, "commit", "-qm", "two")
     second_commit = git(root, "rev-parse", "HEAD")
-    out = build(fakes, dirs, ids=["fake-plain"], fresh=True)  # fake-plot kept
+    out = build_quietly(fakes, report_dirs, ids=["fake-plain"], fresh=True)  # fake-plot kept
     cases = out.results["cases"]
     assert cases["fake-plain"]["computed_commit"] == second_commit
     assert cases["fake-plot"]["status"] == "kept"
@@ -204,8 +177,8 @@ def test_each_case_records_the_commit_it_was_computed_at(fakes, dirs):
     assert f"- `fake-plot` → `{first_commit[:10]}`" in header
 
     # a cached case carries the commit of its computation (kept in the cache meta)
-    (dirs["reports_dir"] / "v0.1.0").rename(dirs["reports_dir"] / "elsewhere")
-    out = build(fakes, dirs)
+    (report_dirs["reports_dir"] / "v0.1.0").rename(report_dirs["reports_dir"] / "elsewhere")
+    out = build_quietly(fakes, report_dirs)
     assert out.cached == ["fake-plain", "fake-plot"]
     assert out.results["cases"]["fake-plot"]["computed_commit"] == first_commit
     assert out.results["cases"]["fake-plain"]["computed_commit"] == second_commit
@@ -215,12 +188,13 @@ def test_each_case_records_the_commit_it_was_computed_at(fakes, dirs):
 # 3. the index follows the published folders
 
 
-def test_index_is_regenerated_even_when_the_build_fails(fakes, dirs, monkeypatch):
+def test_index_is_regenerated_even_when_the_build_fails(fakes, report_dirs, build_quietly,
+                                                        monkeypatch):
     import verification.report as report_mod
 
-    build(fakes, dirs, version="0.0.9")
-    build(fakes, dirs, version="0.1.0")
-    index = dirs["reports_dir"] / "index.md"
+    build_quietly(fakes, report_dirs, version="0.0.9")
+    build_quietly(fakes, report_dirs, version="0.1.0")
+    index = report_dirs["reports_dir"] / "index.md"
     index.write_text("# an index that lost v0.1.0\n")  # published, index not written
 
     def crash(*a, **k):
@@ -228,14 +202,14 @@ def test_index_is_regenerated_even_when_the_build_fails(fakes, dirs, monkeypatch
 
     monkeypatch.setattr(report_mod, "markdown_to_html", crash)
     with pytest.raises(OSError):
-        build(fakes, dirs, version="0.1.1")
+        build_quietly(fakes, report_dirs, version="0.1.1")
     text = index.read_text()
     assert "| v0.1.0 |" in text and "| v0.0.9 |" in text and "v0.1.1" not in text
 
 
-def test_full_tier_folder_gets_its_own_index(fakes, dirs):
-    full = dirs["reports_dir"] / "full"
-    build(fakes, {**dirs, "reports_dir": full}, tier="full")
+def test_full_tier_folder_gets_its_own_index(fakes, report_dirs, build_quietly):
+    full = report_dirs["reports_dir"] / "full"
+    build_quietly(fakes, {**report_dirs, "reports_dir": full}, tier="full")
     assert "| v0.1.0 |" in (full / "index.md").read_text()
     assert "| full |" in (full / "index.md").read_text()
 
@@ -360,11 +334,11 @@ def test_runner_writes_results_atomically(fakes, tmp_path, monkeypatch):
     assert res["cases"]["fake-plain"]["passed"] is True
 
 
-def test_case_record_files_are_what_the_report_publishes(fakes, dirs):
+def test_case_record_files_are_what_the_report_publishes(fakes, report_dirs, build_quietly):
     """The recorded hashes are those of the published files (what a reader checks)."""
     import hashlib
 
-    out = build(fakes, dirs)
+    out = build_quietly(fakes, report_dirs)
     for cid, rec in out.results["cases"].items():
         for rel, h in rec.get("files_sha256", {}).items():
             assert hashlib.sha256((out.folder / rel).read_bytes()).hexdigest() == h, (cid, rel)

@@ -33,12 +33,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _support import QUICK, ROOT, SMALL  # noqa: E402  (tests/ is on sys.path)
-from _support import series_diff as _series_diff  # noqa: E402
 
 from core.fluid import FluidSolver
 from core.simulation import SERIES_KEYS, Simulation, SimulationError
 
+ROOT = Path(__file__).resolve().parents[1]
 GAMMA_DISC = 8.0 / (3.0 * math.sqrt(2.0))  # St_c = gamma eta^-1/2 (seed, appendix)
 
 
@@ -48,15 +47,15 @@ def _steady(res: dict) -> dict:
 
 
 @pytest.fixture(scope="module")
-def quick_run():
-    sim = Simulation.from_scene(QUICK)
+def quick_run(quick_scene):
+    sim = Simulation.from_scene(quick_scene)
     res = sim.run(progress=False)
     return sim, res, sim.series_arrays()
 
 
 # --- (e) physics ---------------------------------------------------------------------------
 
-def test_quick_seed_scene_results_are_physical(quick_run):
+def test_quick_seed_scene_results_are_physical(quick_scene, quick_run):
     sim, res, ser = quick_run
     assert res["status"] == "finished" and res["message"] == "rebound"
     assert res["contact"] and res["rebounded"]
@@ -64,14 +63,14 @@ def test_quick_seed_scene_results_are_physical(quick_run):
     assert 0.0 < res["e"] < 1.0
     # measured St (from the measured V_t) within 10 % of the target the viscosity was set for
     St = res["St"]
-    assert abs(St - QUICK.fluid.target_stokes) <= 0.1 * QUICK.fluid.target_stokes
-    eta = QUICK.contact.eta
+    assert abs(St - quick_scene.fluid.target_stokes) <= 0.1 * quick_scene.fluid.target_stokes
+    eta = quick_scene.contact.eta
     St_c = GAMMA_DISC / math.sqrt(eta)
     assert St_c == pytest.approx(18.856, abs=1e-3)
     closed = 1.0 - St_c / St  # 0.526 at St = 39.8 (0.53 at St = 40)
     assert abs(res["Vc_over_Vt"] - closed) < 0.1, (res["Vc_over_Vt"], closed)
     # the body stops above the wall: the spring acts inside the cut-off eta R
-    R = QUICK.body.radius
+    R = quick_scene.body.radius
     assert 0.0 < res["min_gap"] < eta * R
     assert np.all(ser["gap"] > 0.0)
     # e = -V_r/V_t and the contact lasts a fraction of D/V_t
@@ -81,11 +80,11 @@ def test_quick_seed_scene_results_are_physical(quick_run):
 
 # --- (d) determinism -------------------------------------------------------------------------
 
-def test_two_runs_of_the_same_scene_are_identical(quick_run):
+def test_two_runs_of_the_same_scene_are_identical(quick_scene, quick_run, series_diff):
     _, res_a, ser_a = quick_run
-    sim_b = Simulation.from_scene(QUICK)
+    sim_b = Simulation.from_scene(quick_scene)
     res_b = sim_b.run(progress=False)
-    assert _series_diff(ser_a, sim_b.series_arrays()) == {}
+    assert series_diff(ser_a, sim_b.series_arrays()) == {}
     assert _steady(res_a) == _steady(res_b)
 
 
@@ -102,13 +101,13 @@ def _restart_points(sim) -> tuple[int, int]:
     return k_on - 100, (k_on + k_end) // 2
 
 
-def _resume(ckpt: Path, out: Path | None, stop_at: int | None, boxes_from=None):
-    """A fresh simulation of the quick scene resumed from ``ckpt``, run to step ``stop_at``
+def _resume(scene, ckpt: Path, out: Path | None, stop_at: int | None, boxes_from=None):
+    """A fresh simulation of ``scene`` resumed from ``ckpt``, run to step ``stop_at``
     (checkpointing there) or to its end. ``boxes_from``: carry the immersed boundary's
     box solvers over from that simulation (state that checkpoint.npz does not hold yet)."""
     over = {} if stop_at is None else {"run.max_steps": stop_at,
                                        "output.checkpoint_every": stop_at}
-    sim = Simulation.from_scene(QUICK.with_overrides(**over))
+    sim = Simulation.from_scene(scene.with_overrides(**over))
     sim.load_checkpoint(ckpt)
     if boxes_from is not None:
         sim.ibm._box_solvers = dict(boxes_from.ibm._box_solvers)
@@ -122,28 +121,29 @@ def _checkpoint_has_ibm_state(path: Path) -> bool:
 
 
 @pytest.fixture(scope="module")
-def first_leg(quick_run, tmp_path_factory):
+def first_leg(quick_scene, quick_run, tmp_path_factory):
     """The quick scene stopped at the first restart point, with its checkpoint."""
     sim_a, _, _ = quick_run
     n1, n2 = _restart_points(sim_a)
     d1 = tmp_path_factory.mktemp("leg1")
-    sim = Simulation.from_scene(QUICK.with_overrides(**{"run.max_steps": n1,
-                                                        "output.checkpoint_every": n1}))
+    sim = Simulation.from_scene(quick_scene.with_overrides(**{"run.max_steps": n1,
+                                                              "output.checkpoint_every": n1}))
     res = sim.run(out_dir=d1, progress=False)
     assert res["message"] == "max_steps" and res["steps"] == n1
     return sim, d1 / "checkpoint.npz", n1, n2
 
 
-def test_restart_from_checkpoint_is_bitwise(quick_run, first_leg, tmp_path):
+def test_restart_from_checkpoint_is_bitwise(quick_scene, quick_run, first_leg, series_diff,
+                                           tmp_path):
     """Stopped in the fall and in the contact, resumed twice from checkpoint.npz alone."""
     _, _, ser_a = quick_run
     _, ckpt1, n1, n2 = first_leg
-    leg2 = _resume(ckpt1, tmp_path / "leg2", n2)
+    leg2 = _resume(quick_scene, ckpt1, tmp_path / "leg2", n2)
     assert leg2.state.step == n2 and leg2.body_state.in_contact
     ckpt2 = tmp_path / "leg2" / "checkpoint.npz"
-    leg3 = _resume(ckpt2, None, None)
+    leg3 = _resume(quick_scene, ckpt2, None, None)
     ser_c = leg3.series_arrays()
-    diff = _series_diff(ser_a, ser_c)
+    diff = series_diff(ser_a, ser_c)
     if diff and not _checkpoint_has_ibm_state(ckpt2):
         # the immersed boundary's persistent box (core/ibm.py, _box_solvers: its extent is
         # chosen when the body leaves the previous one) is not in checkpoint.npz yet, so a
@@ -158,16 +158,18 @@ def test_restart_from_checkpoint_is_bitwise(quick_run, first_leg, tmp_path):
     assert diff == {}
 
 
-def test_restart_is_bitwise_given_the_ibm_box(quick_run, first_leg, tmp_path):
+def test_restart_is_bitwise_given_the_ibm_box(quick_scene, quick_run, first_leg, series_diff,
+                                             tmp_path):
     """The same two restarts with the immersed boundary's box carried over: everything
     else a run depends on is in checkpoint.npz (fluid, AB2 history, body, contact state and
     events, dt hysteresis, series)."""
     _, _, ser_a = quick_run
     sim1, ckpt1, n1, n2 = first_leg
-    leg2 = _resume(ckpt1, tmp_path / "leg2", n2, boxes_from=sim1)
+    leg2 = _resume(quick_scene, ckpt1, tmp_path / "leg2", n2, boxes_from=sim1)
     assert leg2.body_state.in_contact
-    leg3 = _resume(tmp_path / "leg2" / "checkpoint.npz", None, None, boxes_from=leg2)
-    assert _series_diff(ser_a, leg3.series_arrays()) == {}
+    leg3 = _resume(quick_scene, tmp_path / "leg2" / "checkpoint.npz", None, None,
+                   boxes_from=leg2)
+    assert series_diff(ser_a, leg3.series_arrays()) == {}
     assert _steady(leg3.results()) == _steady(quick_run[1])
 
 
@@ -187,8 +189,9 @@ def _poisoned_step(original):
     return step
 
 
-def test_blow_up_names_step_time_and_place_and_keeps_the_checkpoint(tmp_path, monkeypatch):
-    scene = SMALL.with_overrides(**{"output.checkpoint_every": 10})
+def test_blow_up_names_step_time_and_place_and_keeps_the_checkpoint(small_scene, tmp_path,
+                                                                    monkeypatch):
+    scene = small_scene.with_overrides(**{"output.checkpoint_every": 10})
     sim = Simulation.from_scene(scene)
     monkeypatch.setattr(FluidSolver, "step", _poisoned_step(FluidSolver.step))
     with pytest.raises(SimulationError) as info:
@@ -212,7 +215,7 @@ def test_blow_up_names_step_time_and_place_and_keeps_the_checkpoint(tmp_path, mo
         assert int(z["fluid_step"]) == 20
         assert all(np.all(np.isfinite(z[k])) for k in ("fluid_u", "fluid_v", "fluid_p"))
         assert z["series_t"].size == 20
-    again = Simulation.from_scene(SMALL.with_overrides(**{"run.max_steps": 30}))
+    again = Simulation.from_scene(small_scene.with_overrides(**{"run.max_steps": 30}))
     again.load_checkpoint(ckpt)
     assert again.state.step == 20 and again.state.t == sim.series["t"][19]
     res2 = again.run(progress=False)
@@ -222,11 +225,11 @@ def test_blow_up_names_step_time_and_place_and_keeps_the_checkpoint(tmp_path, mo
     assert np.all(np.isfinite(again.state.u))
 
 
-def test_cli_exits_3_on_blow_up(tmp_path, monkeypatch, capsys):
+def test_cli_exits_3_on_blow_up(small_scene, tmp_path, monkeypatch, capsys):
     from core.__main__ import main
 
     scene_file = tmp_path / "small.toml"
-    scene_file.write_text(SMALL.to_toml())
+    scene_file.write_text(small_scene.to_toml())
     out = tmp_path / "out"
     monkeypatch.setattr(FluidSolver, "step", _poisoned_step(FluidSolver.step))
     code = main(["run", str(scene_file), "--out", str(out), "--no-progress",
@@ -236,7 +239,7 @@ def test_cli_exits_3_on_blow_up(tmp_path, monkeypatch, capsys):
     assert "blow-up" in err and f"step {BAD_STEP}," in err
     assert "last good checkpoint" in err and "(step 20," in err
     res = json.loads((out / "results.json").read_text())
-    ran = SMALL.with_overrides(**{"output.checkpoint_every": 10})
+    ran = small_scene.with_overrides(**{"output.checkpoint_every": 10})
     assert res["status"] == "blow-up" and res["scene_hash"] == ran.hash()
     with np.load(out / "checkpoint.npz") as z:
         assert int(z["fluid_step"]) == 20
@@ -244,9 +247,9 @@ def test_cli_exits_3_on_blow_up(tmp_path, monkeypatch, capsys):
 
 # --- (c) a forced dt above the stable limit -------------------------------------------------------
 
-def test_forced_dt_above_the_stable_limit(tmp_path):
+def test_forced_dt_above_the_stable_limit(small_scene, tmp_path):
     dt = 0.01  # ~ 5x the advective limit once the body moves
-    sim = Simulation.from_scene(SMALL.with_overrides(**{"run.dt": dt}))
+    sim = Simulation.from_scene(small_scene.with_overrides(**{"run.dt": dt}))
     with pytest.raises(SimulationError) as info:
         sim.run(progress=False)
     exc = info.value
@@ -263,13 +266,13 @@ def test_forced_dt_above_the_stable_limit(tmp_path):
     assert f"dt = {dt:.4g} s" in msg and "[run] dt" in msg
 
 
-def test_cli_exits_3_on_unstable_forced_dt(tmp_path):
+def test_cli_exits_3_on_unstable_forced_dt(small_scene, subprocess_env, tmp_path):
     scene_file = tmp_path / "bad_dt.toml"
-    scene_file.write_text(SMALL.with_overrides(**{"run.dt": 0.01}).to_toml())
+    scene_file.write_text(small_scene.with_overrides(**{"run.dt": 0.01}).to_toml())
     out = tmp_path / "out"
     p = subprocess.run([sys.executable, "-m", "core", "run", str(scene_file), "--out",
                         str(out), "--no-progress"], cwd=ROOT, capture_output=True, text=True,
-                       timeout=300, env=_env())
+                       timeout=300, env=subprocess_env)
     assert p.returncode == 3, p.stderr
     assert "unstable-dt" in p.stderr and "largest stable dt" in p.stderr
     assert "Traceback" not in p.stderr
@@ -277,23 +280,15 @@ def test_cli_exits_3_on_unstable_forced_dt(tmp_path):
     assert res["status"] == "unstable-dt" and res["steps"] == 1
 
 
-def _env() -> dict:
-    import os
-
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
-
-
 @pytest.mark.parametrize("cfl", [0.125, 0.05])
-def test_small_cfl_target_from_rest_is_not_a_blow_up(cfl):
+def test_small_cfl_target_from_rest_is_not_a_blow_up(small_scene, cfl):
     """From rest the body's fall sets the first dt, and the fluid it drags along moves about
     twice as far (first-step CFL 0.49 on this scene, 0.97-1.07 on the seed's scenes at body
     CFL 0.25): with a target below 1/CFL_RUNAWAY of that the first step was stopped as a
     "runaway" (the seed's scene at CFL 0.125). The fall in the first step is now limited by
     the CFL target too: the first CFL stays within 3x the target, the run goes on, and the
     dt control brings the CFL to the target."""
-    sim = Simulation.from_scene(SMALL.with_overrides(**{"run.cfl": cfl}))
+    sim = Simulation.from_scene(small_scene.with_overrides(**{"run.cfl": cfl}))
     cfls = []
     for _ in range(40):
         dt = sim.step()
@@ -303,10 +298,10 @@ def test_small_cfl_target_from_rest_is_not_a_blow_up(cfl):
     assert cfls[-1] <= 1.05 * cfl
 
 
-def test_default_cfl_first_step_is_the_body_limit():
+def test_default_cfl_first_step_is_the_body_limit(small_scene):
     """At the default CFL 0.5 the first dt is the body's from-rest limit sqrt(2 body_cfl h /
     a), as before the CFL target entered it: the seed's runs do not change."""
-    sim = Simulation.from_scene(SMALL)
+    sim = Simulation.from_scene(small_scene)
     b = sim.body
     assert sim.settings.cfl == 0.5 and sim.settings.body_cfl == 0.25
     expect = math.sqrt(2.0 * 0.25 * sim._local_spacing() * b.mass / abs(b.buoyant_weight))
@@ -315,15 +310,17 @@ def test_default_cfl_first_step_is_the_body_limit():
 
 # --- (f) status vocabulary -----------------------------------------------------------------------
 
-# SMALL's contact (t_end 2 s, stop = "rebound"): onset at t = 0.02634 s, end at 0.02636 s,
-# stop one contact duration later (after_rebound = 1), 323 steps
-REBOUND = SMALL.with_overrides(**{"run.t_end": 2.0})
+@pytest.fixture(scope="module")
+def rebound_scene(small_scene):
+    """The small scene to its rebound (t_end 2 s, stop = "rebound"): onset at t = 0.02634 s,
+    end at 0.02636 s, stop one contact duration later (after_rebound = 1), 323 steps."""
+    return small_scene.with_overrides(**{"run.t_end": 2.0})
 
 
-def test_a_run_cut_short_by_t_end_is_incomplete_without_e():
+def test_a_run_cut_short_by_t_end_is_incomplete_without_e(small_scene):
     from core.simulation import run_scene
 
-    res = run_scene(SMALL)  # stop = "rebound", t_end = 0.02 s: no contact yet
+    res = run_scene(small_scene)  # stop = "rebound", t_end = 0.02 s: no contact yet
     assert res["status"] == "incomplete" and res["message"] == "t_end"
     assert res["e"] is None and res["Vc_over_Vt"] is None and not res["contact"]
     assert res["e_reason"] == "no contact before the run stopped (incomplete: t_end at t = " \
@@ -331,15 +328,15 @@ def test_a_run_cut_short_by_t_end_is_incomplete_without_e():
     # the fastest sample is the last one: still accelerating, no terminal velocity
     assert res["V_t"] is None and res["St"] is None and res["Re"] is None
     assert res["V_t_reason"].startswith("still accelerating when the run stopped")
-    assert res["scene_hash"] == SMALL.hash() and res["timings"]["setup_wall_s"] > 0
+    assert res["scene_hash"] == small_scene.hash() and res["timings"]["setup_wall_s"] > 0
 
 
 @pytest.mark.parametrize("t_end, reason", [
     (0.02635, "in contact when the run stopped (incomplete: t_end at t = 0.02635 s)"),
     (0.02637, "the contact ended but the run stopped before its stop condition (incomplete: "
               "t_end at t = 0.02637 s)")])
-def test_a_run_stopped_in_or_just_after_the_contact_has_no_e(t_end, reason):
-    res = Simulation.from_scene(REBOUND.with_overrides(**{"run.t_end": t_end})).run(
+def test_a_run_stopped_in_or_just_after_the_contact_has_no_e(rebound_scene, t_end, reason):
+    res = Simulation.from_scene(rebound_scene.with_overrides(**{"run.t_end": t_end})).run(
         progress=False)
     assert res["status"] == "incomplete" and res["contact"]
     assert res["e"] is None and res["e_reason"] == reason
@@ -352,16 +349,16 @@ def test_a_run_stopped_in_or_just_after_the_contact_has_no_e(t_end, reason):
                                            ({"run.wall_time_limit": 1e-9}, "wall_time_limit"),
                                            ({"run.stop": "t_end", "run.max_steps": 10},
                                             "max_steps")])
-def test_limits_before_the_stop_condition_are_incomplete(over, message):
-    res = Simulation.from_scene(SMALL.with_overrides(**over)).run(progress=False)
+def test_limits_before_the_stop_condition_are_incomplete(small_scene, over, message):
+    res = Simulation.from_scene(small_scene.with_overrides(**over)).run(progress=False)
     assert res["status"] == "incomplete" and res["message"] == message
     assert res["e"] is None and f"(incomplete: {message} at t = " in res["e_reason"]
 
 
-def test_a_rebound_and_a_settling_keep_their_numbers():
+def test_a_rebound_and_a_settling_keep_their_numbers(rebound_scene):
     """The vocabulary changes no number of a good run: e = -V_r/V_t and V_c/V_t from the
     events, bitwise, and e = 0 for a settling (the seed's "no rebound")."""
-    sim = Simulation.from_scene(REBOUND)
+    sim = Simulation.from_scene(rebound_scene)
     res = sim.run(progress=False)
     onset, end = sim.body.events[0], sim.body.events[1]
     ser = sim.series_arrays()
@@ -369,7 +366,7 @@ def test_a_rebound_and_a_settling_keep_their_numbers():
     assert (res["status"], res["message"], res["steps"]) == ("finished", "rebound", 323)
     assert res["V_t"] == vt and res["e"] == -end.v / vt and res["Vc_over_Vt"] == onset.v / vt
     assert res["e_reason"] == "measured: e = -V_r/V_t"
-    settled = Simulation.from_scene(REBOUND.with_overrides(**{"fluid.target_stokes": 5.0}))
+    settled = Simulation.from_scene(rebound_scene.with_overrides(**{"fluid.target_stokes": 5.0}))
     res = settled.run(progress=False)
     assert (res["status"], res["message"]) == ("finished", "settled") and not res["contact"]
     assert res["e"] == 0.0 and res["Vc_over_Vt"] == 0.0
@@ -377,23 +374,23 @@ def test_a_rebound_and_a_settling_keep_their_numbers():
     assert res["V_t"] == float(np.min(settled.series_arrays()["v"])) < 0
 
 
-def test_a_limit_at_the_step_of_the_rebound_counts_as_the_rebound():
+def test_a_limit_at_the_step_of_the_rebound_counts_as_the_rebound(rebound_scene):
     """The stop condition is checked before the limits: a run whose rebound stop falls on
     its max_steps is finished (it was "t_end"/"max_steps" before, now also incomplete)."""
-    res = Simulation.from_scene(REBOUND.with_overrides(**{"run.max_steps": 323})).run(
+    res = Simulation.from_scene(rebound_scene.with_overrides(**{"run.max_steps": 323})).run(
         progress=False)
     assert (res["status"], res["message"], res["steps"]) == ("finished", "rebound", 323)
     assert res["e"] is not None
 
 
-def test_on_step_sees_every_step_and_changes_nothing():
+def test_on_step_sees_every_step_and_changes_nothing(small_scene, series_diff):
     """``run(on_step=...)`` is called once per step, after the step is recorded, and a run
     with it is bit for bit the run without it (the seed-rebound case takes its pictures so)."""
-    scene = SMALL.with_overrides(**{"run.max_steps": 25})
+    scene = small_scene.with_overrides(**{"run.max_steps": 25})
     plain = Simulation.from_scene(scene)
     plain.run(progress=False)
     seen = []
     watched = Simulation.from_scene(scene)
     watched.run(progress=False, on_step=lambda s: seen.append((s.state.step, len(s.series["t"]))))
     assert seen == [(k, k) for k in range(1, 26)]
-    assert _series_diff(plain.series_arrays(), watched.series_arrays()) == {}
+    assert series_diff(plain.series_arrays(), watched.series_arrays()) == {}

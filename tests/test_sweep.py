@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from core.scene import TABLES, SceneError, load_scene
+from core.scene import TABLES, SceneError
 from verification import provenance, sweep
 from verification.__main__ import main as cli
 from verification.cache import sweep_cache_version
@@ -85,13 +85,8 @@ def dumps(results) -> str:
 # --- fixtures --------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def base():
-    return load_scene(QUICK)
-
-
-@pytest.fixture(scope="module")
-def scenes(base):
-    return [base.with_overrides(**{"fluid.target_stokes": st, "contact.alpha": a})
+def scenes(quick_scene):
+    return [quick_scene.with_overrides(**{"fluid.target_stokes": st, "contact.alpha": a})
             for st in (10, 20, 40, 80) for a in (1, 4)]
 
 
@@ -132,12 +127,12 @@ def test_dask_cluster_gives_the_local_pool_numbers(scenes, pool, dask_client):
     assert [i["origin"] for i in dask.info] == ["ran"] * len(scenes)
 
 
-def test_dns_points_bit_identical_on_pool_and_dask(base, pool, dask_client):
+def test_dns_points_bit_identical_on_pool_and_dask(quick_scene, pool, dask_client):
     """Real DNS (a trimmed quick scene: 10 cells per diameter, released from 8 R, through
     contact and rebound), once on the local pool and once on the dask cluster, at the same
     time: every number except the timings is bit-identical."""
-    scene = base.with_overrides(**{"body.y": 0.008, "grid.cells_per_diameter": 10,
-                                   "grid.gap_cells": 5})
+    scene = quick_scene.with_overrides(**{"body.y": 0.008, "grid.cells_per_diameter": 10,
+                                          "grid.gap_cells": 5})
     out = {}
 
     def go(name, ex):
@@ -167,7 +162,7 @@ def _alive(pid: int) -> bool:
     return state != "Z"  # an exited, unreaped child does not count
 
 
-def test_killed_sweep_cli_resumes_and_redoes_only_what_was_missing(tmp_path, base):
+def test_killed_sweep_cli_resumes_and_redoes_only_what_was_missing(tmp_path, quick_scene):
     """SIGKILL the sweep command after a few runs are cached: its workers exit by themselves,
     and the rerun calls the runner exactly for the points that had no cache entry."""
     calls, cache, out = tmp_path / "calls", tmp_path / "cache", tmp_path / "out"
@@ -211,13 +206,13 @@ def test_killed_sweep_cli_resumes_and_redoes_only_what_was_missing(tmp_path, bas
     done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     after = calls_per_key(calls)
-    keys = {base.with_overrides(**{"fluid.target_stokes": v}).hash()[:16] for v in values}
+    keys = {quick_scene.with_overrides(**{"fluid.target_stokes": v}).hash()[:16] for v in values}
     rerun = {k: after[k] - before.get(k, 0) for k in after if after[k] > before.get(k, 0)}
     assert rerun == {k: 1 for k in keys - cached}
     rec = json.loads((out / "sweep.json").read_text())
     assert (rec["n_cached"], rec["n_ran"], rec["n_failed"]) == \
         (len(cached), len(values) - len(cached), 0)
-    direct = [ode_runner(base.with_overrides(**{"fluid.target_stokes": v})) for v in values]
+    direct = [ode_runner(quick_scene.with_overrides(**{"fluid.target_stokes": v})) for v in values]
     assert dumps(p["results"] for p in rec["points"]) == \
         json.dumps(json.loads(dumps(direct)), sort_keys=True)
 
@@ -330,9 +325,9 @@ def _perturbed(key, v):
     return []
 
 
-def test_scene_hash_changes_with_every_scene_value(base):
-    d = base.to_dict()
-    hashes = {base.hash()}
+def test_scene_hash_changes_with_every_scene_value(quick_scene):
+    d = quick_scene.to_dict()
+    hashes = {quick_scene.hash()}
     tried = 0
     for tname, table in d.items():
         if not isinstance(table, dict):
@@ -341,7 +336,7 @@ def test_scene_hash_changes_with_every_scene_value(base):
             key = TABLES[tname].key(kname)
             for new in _perturbed(key, v):
                 try:
-                    s = base.with_overrides(**{f"{tname}.{kname}": new})
+                    s = quick_scene.with_overrides(**{f"{tname}.{kname}": new})
                 except SceneError:
                     continue
                 if s.to_dict()[tname].get(kname) != v:
@@ -350,9 +345,9 @@ def test_scene_hash_changes_with_every_scene_value(base):
                     hashes.add(s.hash())
                 break
     for top in ("name", "description"):
-        hashes.add(base.with_overrides(**{top: d[top] + "x"}).hash())
+        hashes.add(quick_scene.with_overrides(**{top: d[top] + "x"}).hash())
     assert tried >= 30 and len(hashes) == tried + 3
-    assert task_key(base) == base.hash()
+    assert task_key(quick_scene) == quick_scene.hash()
     assert task_key({"a": 1, "b": 2.0}) == task_key({"b": 2.0, "a": 1}) != task_key({"a": 2})
 
 

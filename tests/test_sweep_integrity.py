@@ -23,7 +23,6 @@ from pathlib import Path
 
 import pytest
 
-from core.scene import load_scene
 from verification import sweep
 from verification.__main__ import main as cli
 from verification.sweep import SerialExecutor, ode_runner, run_sweep
@@ -298,12 +297,10 @@ def test_csv_columns_of_the_spec_get_e_reason_when_a_record_has_one(tmp_path, mo
                              "(incomplete: t_end at t = 0.03 s)")
 
 
-def test_ode_runner_follows_the_vocabulary():
+def test_ode_runner_follows_the_vocabulary(quick_scene):
     """The ODE's "no rebound" is physical: e = 0 and a reason; no NaN in the record."""
-    base = load_scene(QUICK)
-
     def ode(st, **kw):
-        return ode_runner(base.with_overrides(**{"fluid.target_stokes": st, **kw}))
+        return ode_runner(quick_scene.with_overrides(**{"fluid.target_stokes": st, **kw}))
 
     below, above = ode(10), ode(40)
     stuck = ode(25, **{"contact.dry_restitution": 0.001})  # overdamped contact

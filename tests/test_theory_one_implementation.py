@@ -91,12 +91,14 @@ def _definitions() -> dict[str, list[str]]:
     return found
 
 
-DEFINITIONS = _definitions()
+@pytest.fixture(scope="module")
+def definitions() -> dict[str, list[str]]:
+    return _definitions()
 
 
 @pytest.mark.parametrize("name", sorted(WHERE))
-def test_each_formula_is_defined_once(name):
-    assert sorted(DEFINITIONS.get(name, [])) == sorted(WHERE[name])
+def test_each_formula_is_defined_once(definitions, name):
+    assert sorted(definitions.get(name, [])) == sorted(WHERE[name])
 
 
 def test_a_name_seen_from_another_module_is_the_same_object():
@@ -187,18 +189,22 @@ def _old_settling_scene_v_t(k, rho_p, rho_f, mu, gravity, radius):
 
 # ------------------------------------------------------------------ bit for bit
 
-RNG = np.random.default_rng(15)
+@pytest.fixture
+def rng():
+    """The random inputs of a comparison: the same ones whichever tests run before."""
+    return np.random.default_rng(15)
 
 
-def _draws(n, lo, hi):
-    return np.exp(RNG.uniform(math.log(lo), math.log(hi), n))
+def _draws(rng, n, lo, hi):
+    """``n`` values log-uniform in ``[lo, hi]``."""
+    return np.exp(rng.uniform(math.log(lo), math.log(hi), n))
 
 
-def test_dns_st_and_re_are_the_same_bits():
+def test_dns_st_and_re_are_the_same_bits(rng):
     n = 5000
-    for rho_p, rho_f, mu, C_M, R, v in zip(_draws(n, 10, 2e4), _draws(n, 1, 2e3),
-                                           _draws(n, 1e-6, 10), RNG.uniform(0, 1, n),
-                                           _draws(n, 1e-5, 1e-1), -_draws(n, 1e-6, 10),
+    for rho_p, rho_f, mu, C_M, R, v in zip(_draws(rng, n, 10, 2e4), _draws(rng, n, 1, 2e3),
+                                           _draws(rng, n, 1e-6, 10), rng.uniform(0, 1, n),
+                                           _draws(rng, n, 1e-5, 1e-1), -_draws(rng, n, 1e-6, 10),
                                            strict=True):
         re, st = _old_diagnostics_re_st(rho_p, rho_f, mu, C_M, R, v)
         assert float(dimensionless.reynolds_number(rho_f, 2.0 * R, abs(v), mu)) == re
@@ -230,8 +236,8 @@ def test_jeffrey_onishi_at_the_published_gaps_is_the_same_bits(d):
     assert lubrication.jeffrey_onishi_small_gap(d) == _old_ibm_jeffrey_onishi_small_gap(d)
 
 
-def test_leading_order_coefficient_is_the_same_bits():
-    h = _draws(20000, 1e-6, 1e3)
+def test_leading_order_coefficient_is_the_same_bits(rng):
+    h = _draws(rng, 20000, 1e-6, 1e3)
     assert np.array_equal(lubrication.leading_order_force_coefficient(h),
                           _old_ode_leading_order_force_coefficient(h))
 
@@ -242,10 +248,10 @@ def test_ode_m_star_is_the_same_bits_at_the_trees_radii(radius):
     assert sc.m_star == _old_ode_scene_m_star(8000.0, 1000.0, radius)
 
 
-def test_film_loss_is_the_same_bits():
+def test_film_loss_is_the_same_bits(rng):
     from verification.cases.rebound_st_sweep import film_loss_lubrication
 
-    for St, eta in zip(_draws(2000, 1, 1e3), _draws(2000, 1e-4, 0.099), strict=True):
+    for St, eta in zip(_draws(rng, 2000, 1, 1e3), _draws(rng, 2000, 1e-4, 0.099), strict=True):
         assert film_loss_lubrication(St, eta) == _old_film_loss_lubrication(St, eta, 0.1)
     assert film_loss_lubrication(1.0, 0.1, zeta0=1.0) == _old_film_loss_lubrication(1.0, 0.1,
                                                                                       1.0)
@@ -254,19 +260,19 @@ def test_film_loss_is_the_same_bits():
 
 
 @pytest.mark.parametrize("k", [0.1, 0.2, 0.3])  # settling-channel's confinements
-def test_faxen_terminal_velocity_is_the_same_bits(k):
-    for mu in _draws(200, 1e-4, 10.0):
+def test_faxen_terminal_velocity_is_the_same_bits(rng, k):
+    for mu in _draws(rng, 200, 1e-4, 10.0):
         old = _old_settling_scene_v_t(k, 8000.0, 1000.0, mu, 9.81, 1e-3)
         assert drag.faxen_terminal_velocity(1e-3, 8000.0, 1000.0, mu, 9.81, 1e-3 / k) == old
 
 
 # ------------------------------------------------------------------ to round-off
 
-def test_jeffrey_onishi_elsewhere_agrees_to_round_off():
+def test_jeffrey_onishi_elsewhere_agrees_to_round_off(rng):
     """The old ``acosh`` form loses digits in ``alpha - tanh alpha`` (the kept form uses its
     series below alpha = 0.01): the two differ by the old one's cancellation, a few eps
     times ``alpha/(alpha - tanh alpha)``, 2.3e-13 relative at worst (``d/a - 1 = 1e-3``)."""
-    d = 1.0 + _draws(5000, 1e-3, 100.0)
+    d = 1.0 + _draws(rng, 5000, 1e-3, 100.0)
     old = np.array([_old_ibm_jeffrey_onishi(x) for x in d])
     rel = np.abs(lubrication.jeffrey_onishi(d) / old - 1.0)
     assert np.max(rel) < 5e-13
@@ -274,10 +280,10 @@ def test_jeffrey_onishi_elsewhere_agrees_to_round_off():
     assert np.all(rel <= 8 * EPS * a / (a - np.tanh(a)))
 
 
-def test_lubrication_coefficient_agrees_to_round_off():
+def test_lubrication_coefficient_agrees_to_round_off(rng):
     """``lambda = mu f(eta)`` with f's constant ``3 sqrt 2 pi`` (the ODE's) instead of
     ``(6/sqrt 2) pi``: the two differ by one ulp, lambda by at most a few."""
-    mu, eta = _draws(20000, 1e-6, 10.0), _draws(20000, 1e-6, 1.0)
+    mu, eta = _draws(rng, 20000, 1e-6, 10.0), _draws(rng, 20000, 1e-6, 1.0)
     new = seed.lubrication_coefficient(mu, eta)
     assert np.max(np.abs(new / _old_seed_lubrication_coefficient(mu, eta) - 1.0)) < 4 * EPS
     old_case = np.array([_old_contact_oscillator_lambda(a, b) for a, b in zip(mu, eta,
@@ -285,22 +291,22 @@ def test_lubrication_coefficient_agrees_to_round_off():
     assert np.max(np.abs(new / old_case - 1.0)) < 4 * EPS
 
 
-def test_oscillator_agrees_to_round_off():
+def test_oscillator_agrees_to_round_off(rng):
     """exp of an exponent x that moved by a few ulp: relative change ~ x eps."""
     from verification.rebound_study import oscillator_vr_vc
 
-    for mu, eta, t_c in zip(_draws(2000, 1e-4, 0.1), _draws(2000, 1e-3, 0.1),
-                            _draws(2000, 1e-6, 1e-3), strict=True):
+    for mu, eta, t_c in zip(_draws(rng, 2000, 1e-4, 0.1), _draws(rng, 2000, 1e-3, 0.1),
+                            _draws(rng, 2000, 1e-6, 1e-3), strict=True):
         ms = 9000.0 * math.pi * 1e-6
         old = _old_rebound_study_oscillator_vr_vc(mu, eta, t_c, ms)
         x = -math.log(old)
         assert oscillator_vr_vc(mu, eta, t_c, ms) == pytest.approx(old, rel=8 * EPS * (1 + x))
 
 
-def test_ode_m_star_elsewhere_agrees_to_one_ulp():
+def test_ode_m_star_elsewhere_agrees_to_one_ulp(rng):
     """numpy's ``R**2`` is ``R*R``; Python's float ``**`` calls ``pow``, which is off by
     an ulp for ~0.1 % of the radii (none of the tree's)."""
-    for R in _draws(3000, 1e-5, 1.0):
+    for R in _draws(rng, 3000, 1e-5, 1.0):
         new = float(dimensionless.added_mass_per_length(8000.0, 1000.0, R))
         assert new == pytest.approx(_old_ode_scene_m_star(8000.0, 1000.0, R), rel=2 * EPS)
 
@@ -315,8 +321,8 @@ def test_faxen_terminal_velocity_at_other_confinements_agrees_to_round_off():
 
 # ------------------------------------------------------------------ the added mass: 1e-10
 
-def test_added_mass_agrees_with_the_direct_sum_to_its_stated_accuracy():
-    h = _draws(300, 1e-4, 100.0)
+def test_added_mass_agrees_with_the_direct_sum_to_its_stated_accuracy(rng):
+    h = _draws(rng, 300, 1e-4, 100.0)
     old = np.array([_old_hard_cases_added_mass_potential(1.0 + x) for x in h])
     new = added_mass.wall_added_mass_coefficient(h)
     assert np.max(np.abs(new / old - 1.0)) < 1.1e-10  # ~1e-10 at h ~ 1e-3, EM tail
@@ -339,9 +345,9 @@ def test_added_mass_at_the_published_gaps_moves_by_less_than_3e_12(published):
                                                                              rel=3e-12)
 
 
-def test_eta_refinement_curve_is_the_finite_start_threshold():
+def test_eta_refinement_curve_is_the_finite_start_threshold(rng):
     """``eta-refinement``'s dashed curve, once ``St_c (1 - sqrt eta)``, is now
     ``critical_stokes_effective(eta, 1)`` (a figure only): the same to round-off."""
-    for eta in _draws(500, 1e-4, 0.5):
+    for eta in _draws(rng, 500, 1e-4, 0.5):
         old = float(seed.critical_stokes(eta)) * (1 - math.sqrt(eta))
         assert ode.critical_stokes_effective(eta, 1.0) == pytest.approx(old, rel=64 * EPS)

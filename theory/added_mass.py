@@ -45,7 +45,8 @@ C_CONTACT = math.pi**2 / 3.0 - 1.0  # added-mass coefficient of a cylinder touch
 _K_EXPLICIT = 50  # terms summed explicitly before the Euler-Maclaurin tail
 _H_FAR = 1e12  # "infinity" for the approach start (C - 1 ~ 5e-25, leading-order rest 2e-6/St)
 
-__all__ = ["C_CONTACT", "wall_added_mass_coefficient", "wall_added_mass_slope",
+__all__ = ["C_CONTACT", "coefficient_at", "slope_at", "wall_added_mass_coefficient",
+           "wall_added_mass_slope",
            "approach_vc_over_vt", "inviscid_vc_over_vt"]
 
 
@@ -55,7 +56,9 @@ def _inv_sinh2(x: np.ndarray) -> np.ndarray:
     return 4.0 * q / (-np.expm1(-2.0 * x)) ** 2
 
 
-def _coefficient(h: float) -> float:
+def coefficient_at(h: float) -> float:
+    """``C`` at ``h = zeta/R >= 0`` for a float, without argument checks: the scalar the
+    integrators call (:func:`wall_added_mass_coefficient` is the checked array form)."""
     if h == 0.0:
         return C_CONTACT
     a = math.log1p(h + math.sqrt(h * (2.0 + h)))  # acosh(1 + h) without cancellation
@@ -73,9 +76,10 @@ def _coefficient(h: float) -> float:
     return 2.0 * sinh2 * (head + tail) - 1.0
 
 
-def _slope(h: float) -> float:
-    """``dC/dh = 4 cosh(a) S + 2 sinh(a) dS/da`` (``S = sum sinh^-2(n a)``, ``da/dh =
-    1/sinh a``), the sums as in :func:`_coefficient`. Its two terms cancel to leading order
+def slope_at(h: float) -> float:
+    """``dC/dh`` for a float ``h``, without argument checks (the integrators' scalar):
+    ``dC/dh = 4 cosh(a) S + 2 sinh(a) dS/da`` (``S = sum sinh^-2(n a)``, ``da/dh =
+    1/sinh a``), the sums as in :func:`coefficient_at`. Its two terms cancel to leading order
     near contact (``C ~ C_CONTACT - 2 sqrt(2 h)``), which costs a factor ~``1/a`` of the
     series' relative accuracy."""
     if h == 0.0:
@@ -106,7 +110,7 @@ def wall_added_mass_slope(gap_over_radius):
     ``C ~ C_CONTACT - 2 sqrt(2 zeta/R)``; ``-inf`` at it), for the
     ``(1/2) m_a' V^2`` force of a body whose added mass changes along its path."""
     h = checked_array("gap_over_radius", gap_over_radius, low=0.0, low_open=False)
-    return scalar_or_array(np.vectorize(_slope, otypes=[float])(h))
+    return scalar_or_array(np.vectorize(slope_at, otypes=[float])(h))
 
 
 def wall_added_mass_coefficient(gap_over_radius):
@@ -114,7 +118,7 @@ def wall_added_mass_coefficient(gap_over_radius):
     moving normal to a plane wall at gap ``zeta`` (``gap_over_radius = zeta/R >= 0``): 1 far
     away, ``pi^2/3 - 1`` at contact. Relative accuracy ~1e-10."""
     h = checked_array("gap_over_radius", gap_over_radius, low=0.0, low_open=False)
-    return scalar_or_array(np.vectorize(_coefficient, otypes=[float])(h))
+    return scalar_or_array(np.vectorize(coefficient_at, otypes=[float])(h))
 
 
 def inviscid_vc_over_vt(eta: float, density_ratio: float) -> float:
@@ -147,7 +151,7 @@ def approach_vc_over_vt(St: float, eta: float, density_ratio: float, *,
     scale = 2.0 / (9.0 * math.pi * St)
 
     def mass(h: float) -> float:
-        return (rho + (_coefficient(h) if added_mass else 1.0)) / (rho + 1.0)
+        return (rho + (coefficient_at(h) if added_mass else 1.0)) / (rho + 1.0)
 
     def rhs(s, y):  # s = ln h, y = [E]: dE/ds = h c(h) u
         h = math.exp(s)

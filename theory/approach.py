@@ -54,7 +54,7 @@ from dataclasses import dataclass
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from theory.added_mass import wall_added_mass_coefficient, wall_added_mass_slope
+from theory.added_mass import coefficient_at, slope_at
 from theory.drag import drag_force
 from theory.lubrication import FORCES, LUBRICATION_FORMS
 from theory.validation import check_choice
@@ -160,7 +160,7 @@ def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
         else:
             drive = -f_visc
         if terms.added_mass:
-            C, dC = float(wall_added_mass_coefficient(h)), float(wall_added_mass_slope(h))
+            C, dC = coefficient_at(h), slope_at(h)
             drive += 0.5 * m_f * dC / R * u * u
         else:
             C = 1.0
@@ -207,5 +207,5 @@ def approach(s: Settling, terms: ApproachTerms = FULL_TERMS) -> Approach:
         raise ValueError(f"no far-drag scale in {KAPPA_BRACKET} gives the run's V_t = "
                          f"{s.v_t:.4g} m/s (largest speeds {s.v_t * (1 + m_lo):.4g} to "
                          f"{s.v_t * (1 + m_hi):.4g} m/s): check V_t and the release gap")
-    log_k = brentq(miss, lo, hi, xtol=1e-10, rtol=1e-12)
+    log_k = brentq(miss, lo, hi, xtol=1e-9, rtol=1e-12)  # V_max to ~1e-9: plenty
     return _integrate(s, terms, math.exp(log_k))

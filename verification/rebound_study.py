@@ -70,7 +70,7 @@ def base_scene(tier_or_file: str, **overrides: Any):
     return scene.with_overrides(**overrides) if overrides else scene
 
 
-def _round_st(st: float) -> float:
+def round_st(st: float) -> float:
     """Target Stokes numbers are kept to 4 significant digits: readable, and the same
     value (hence the same cached run) whichever case asks for it."""
     return float(f"{float(st):.4g}")
@@ -78,7 +78,7 @@ def _round_st(st: float) -> float:
 
 def st_scene(base, st: float, eta: float, alpha: float, **overrides: Any):
     """``base`` at target Stokes number ``st`` (4 significant digits), ``eta``, ``alpha``."""
-    return base.with_overrides(**{"fluid.target_stokes": _round_st(st),
+    return base.with_overrides(**{"fluid.target_stokes": round_st(st),
                                   "contact.eta": float(eta), "contact.alpha": float(alpha),
                                   **overrides})
 
@@ -177,7 +177,7 @@ class Run:
         return self.status
 
 
-def _f(x: Any) -> float:
+def as_float(x: Any) -> float:
     """A number of a record as a float: None (the vocabulary's "not measured", e.g. the e
     of a run without contact) and anything else that is no number become NaN."""
     try:
@@ -190,24 +190,21 @@ def _f(x: Any) -> float:
 def make_run(scene: Any, res: Mapping[str, Any], info: Mapping[str, Any]) -> Run:
     c = scene.contact
     fl = scene.fluid
+    numbers = {k: as_float(res.get(k)) for k in (
+        "St", "Re", "V_t", "Vc_over_Vt", "minus_Vr_over_Vc", "e", "t_c", "tc_Vt_over_D",
+        "min_gap_over_R", "mu", "k_n", "V_gap_1R", "V_gap_0p1R")}
     return Run(
         eta=float(c.eta), alpha=float(c.alpha),
-        target_st=_f(fl.target_stokes) if fl.target_stokes is not None else math.nan,
+        target_st=as_float(fl.target_stokes) if fl.target_stokes is not None else math.nan,
         status=str(res.get("status", "?")), message=str(res.get("message", ""))[:200],
-        St=_f(res.get("St")), Re=_f(res.get("Re")), V_t=_f(res.get("V_t")),
-        Vc_over_Vt=_f(res.get("Vc_over_Vt")), minus_Vr_over_Vc=_f(res.get("minus_Vr_over_Vc")),
-        e=_f(res.get("e")), t_c=_f(res.get("t_c")), tc_Vt_over_D=_f(res.get("tc_Vt_over_D")),
-        min_gap_over_R=_f(res.get("min_gap_over_R")), contact=bool(res.get("contact", False)),
-        rebounded=bool(res.get("rebounded", False)), mu=_f(res.get("mu")),
-        k_n=_f(res.get("k_n")), steps=int(res.get("steps") or 0),
-        cells=int((res.get("grid") or {}).get("n_cells") or 0),
-        wall_time_s=_f(info.get("wall_time_s")), cpu_time_s=_f(info.get("cpu_time_s")),
+        contact=bool(res.get("contact", False)), rebounded=bool(res.get("rebounded", False)),
+        steps=int(res.get("steps") or 0), cells=int((res.get("grid") or {}).get("n_cells") or 0),
+        wall_time_s=as_float(info.get("wall_time_s")), cpu_time_s=as_float(info.get("cpu_time_s")),
         origin=str(info.get("origin", "?")),
         mstar=float(dimensionless.added_mass_per_length(scene.body.density,
                                                         scene.fluid.density,
                                                         scene.body.radius)),
-        V_gap_1R=_f(res.get("V_gap_1R")), V_gap_0p1R=_f(res.get("V_gap_0p1R")),
-        plateau=bool(res.get("plateau", False)))
+        plateau=bool(res.get("plateau", False)), **numbers)
 
 
 def runs_of(scenes: Sequence[Any], ctx: Any = None, desc: str = "rebound") -> list[Run]:
@@ -472,11 +469,11 @@ ALPHA_COLORS = {0.5: "tab:purple", 1.0: "tab:blue", 4.0: "tab:green", 7.0: "tab:
 ETA_COLORS = {0.01: "tab:blue", 0.1: "tab:red"}
 
 
-def _marker(alpha: float) -> str:
+def alpha_marker(alpha: float) -> str:
     return ALPHA_MARKERS.get(float(alpha), "o")
 
 
-def _color(alpha: float) -> str:
+def alpha_color(alpha: float) -> str:
     return ALPHA_COLORS.get(float(alpha), "k")
 
 
@@ -515,7 +512,7 @@ def curve_targets(curve: Mapping[str, Any]) -> list[float]:
     """Target Stokes numbers of a curve ``{"eta", "alpha", "ratios"}``: ``ratios`` are
     St/St_c with the seed's St_c = 8/(3 sqrt 2) eta^-1/2 (rounded to 4 digits)."""
     st_c = float(M.critical_stokes(curve["eta"]))
-    return [_round_st(r * st_c) for r in curve["ratios"]]
+    return [round_st(r * st_c) for r in curve["ratios"]]
 
 
 def run_curves(base: Any, curves: Sequence[Mapping[str, Any]], ctx: Any = None, *,
@@ -595,9 +592,9 @@ class GridStudy:
 def grid_values(res: Mapping[str, Any]) -> dict[str, float]:
     """The grid-study quantities of one run: speeds as magnitudes, and the one-point
     St_c = St (1 - e) (the e_RB inversion at this run's St)."""
-    v = {k: abs(_f(res.get(k))) for k in ("V_t", "V_c", "V_r")}
+    v = {k: abs(as_float(res.get(k))) for k in ("V_t", "V_c", "V_r")}
     for k in ("e", "t_c", "Vc_over_Vt", "minus_Vr_over_Vc", "St"):
-        v[k] = _f(res.get(k))
+        v[k] = as_float(res.get(k))
     v["stc_point"] = v["St"] * (1.0 - v["e"])
     return v
 

@@ -248,10 +248,7 @@ def work_precision_figure(curves: Sequence[Curve], *, title: str = "",
     question); the fitted slope appended to the legend of the curves named in ``slope_of``
     (over their ``slope_last`` costliest points); ``legend``: keywords of ``ax.legend``.
     A curve whose label starts with ``_`` is left out of the legend. Returns the figure."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # the case runner selected the Agg backend
 
     if ax is None:
         fig, ax = plt.subplots(figsize=(6.4, 4.6))

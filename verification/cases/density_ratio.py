@@ -64,7 +64,7 @@ RATIOS = [8.0, 27.0, 80.0]
 PARAMS = {
     # ratio 8's points are rebound-st-sweep's rigid eta = 0.01 ones (cached) and a few more
     "quick": {"base": "quick", "etas": [0.01],
-              "points": {8.0: [1.25, 2.5, 4.0, 6.0, 10.0, 26.5],
+              "points": {8.0: [1.25, 2.5, 4.0, 6.0, 12.0, 26.5],
                          27.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5],
                          80.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0]},
               "model_criterion": False},
@@ -80,13 +80,23 @@ DEFICIT_MIN, DEFICIT_FACTOR = 10.0, 5.0  # mean over St >= 10 St_c; 80's <= 8's 
 MODEL_TOL, MODEL_MIN = 0.02, 2.0  # |model - DNS| <= 0.02 for St >= 2 St_c
 REGIME_TOL = 0.03  # the regime map: |V_c/V_t - (1 - St_c/St)| within this
 
-# the terms switched on one after the other (T-DR-2): what each contributes
+# the models of T-DR-2, from the seed's to the unsteady one; each differs from a
+# neighbour by one term, so the differences are what each term contributes. (A balanced
+# drag with Jeffrey & Onishi's resistance is left out: the 2D Stokes resistance decays only
+# as 1/ln(zeta) and, with nothing to balance it, would brake the body all the way down.)
 VARIANTS = {
     "seed": SEED_TERMS,
-    "+JO": ApproachTerms(drag="balanced", wall="jeffrey-onishi", added_mass=False),
-    "+AM": ApproachTerms(drag="balanced", wall="jeffrey-onishi", added_mass=True),
+    "+AM": ApproachTerms(drag="balanced", wall="leading", added_mass=True),
+    "+W": ApproachTerms(drag="explicit", wall="leading", added_mass=True),
     "full": FULL_TERMS,
+    "full-AM": ApproachTerms(drag="explicit", wall="jeffrey-onishi", added_mass=False),
 }
+VARIANT_TEXT = ("'seed' the seed's model from the release height (leading-order film, drag "
+                "= weight, C_M = 1); '+AM' with the wall's added mass and its (1/2) m_a' "
+                "u^2 term; '+W' the apparent weight and the far drag explicit, from rest "
+                "(the drag scaled to the run's V_t); 'full' Jeffrey & Onishi's exact wall "
+                "resistance instead of the film's leading term: the unsteady model; "
+                "'full-AM' the full model with C_M = 1")
 
 
 @register("density-ratio",
@@ -105,6 +115,7 @@ def run(ctx):
               for eta in p["etas"] for ratio, ks in sorted(p["points"].items()) for k in ks]
     runs = RS.runs_of(scenes, ctx, "density-ratio")
     rows = [_analyse(s, r) for s, r in zip(scenes, runs, strict=True)]
+    _add_models(ctx, rows)
     good = [w for w in rows if w["ok"]]
     for w in rows:
         if not w["ok"]:
@@ -140,16 +151,50 @@ def _analyse(scene: Any, r: RS.Run) -> dict[str, Any]:
     out["e_seed_tc"] = out["vc_rb"] * out["contact_seed"]
     out["vc_am"] = e_am_approach(r.St, r.eta, ratio)
     b = scene.body
-    settling = Settling(radius=b.radius, rho_p=b.density, rho_f=scene.fluid.density,
-                        mu=r.mu, gravity=scene.fluid.gravity,
-                        half_width=scene.confinement_half_width,
-                        release_gap=b.y - b.radius - scene.domain.y_min, eta=r.eta,
-                        v_t=abs(r.V_t))
-    for name, terms in VARIANTS.items():
-        out[f"vc_{name}"] = approach(settling, terms).vc_over_vt
-    out["model_err"] = out["vc_full"] - r.Vc_over_Vt
-    out["e_model"] = out["vc_full"] * out["contact_seed"]
+    out["settling"] = Settling(radius=b.radius, rho_p=b.density, rho_f=scene.fluid.density,
+                               mu=r.mu, gravity=scene.fluid.gravity,
+                               half_width=scene.confinement_half_width,
+                               release_gap=b.y - b.radius - scene.domain.y_min, eta=r.eta,
+                               v_t=abs(r.V_t))
     return out
+
+
+def model_point(task: dict[str, Any]) -> dict[str, Any]:
+    """One model approach (a sweep runner: module level, JSON in and out)."""
+    a = approach(Settling(**task["settling"]), VARIANTS[task["variant"]])
+    return {"status": "finished", "vc_over_vt": a.vc_over_vt, "kappa": a.kappa,
+            "v_max": a.v_max, "gap_at_v_max": a.gap_at_v_max, "stopped": a.stopped}
+
+
+def _add_models(ctx, rows: list[dict[str, Any]]) -> None:
+    """Every model variant at every good run, through the sweep executor (one process per
+    core; cached by the models' code, so a re-run of the report costs nothing)."""
+    from dataclasses import asdict
+
+    from verification import sweep
+
+    good = [w for w in rows if w["ok"]]
+    tasks = [{"settling": asdict(w["settling"]), "variant": name}
+             for w in good for name in VARIANTS]
+    res = sweep.run_sweep(tasks, runner=model_point, desc="density-ratio models",
+                          progress=bool(getattr(ctx, "progress", False)))
+    for i, w in enumerate(good):
+        for j, name in enumerate(VARIANTS):
+            r = res[i * len(VARIANTS) + j]
+            if "vc_over_vt" not in r:
+                raise RuntimeError(f"model {name} at rho_p/rho_f = {w['ratio']:g}, St = "
+                                   f"{w['run'].St:.4g} failed: {r.get('error')}")
+            w[f"vc_{name}"] = r["vc_over_vt"]
+            if name == "full":
+                w["kappa"] = r["kappa"]
+        w["model_err"] = w["vc_full"] - w["run"].Vc_over_Vt
+        w["e_model"] = w["vc_full"] * w["contact_seed"]
+    kappas = [w["kappa"] for w in good]
+    if kappas:
+        ctx.metric("far_drag_scale_min", min(kappas))
+        ctx.metric("far_drag_scale_max", max(kappas))
+        ctx.note(f"the far-drag scale that gives each run's V_t (theory.approach): "
+                 f"{min(kappas):.3f} to {max(kappas):.3f} times theory.drag's law")
 
 
 # --------------------------------------------------------------------------- tables
@@ -168,20 +213,16 @@ def _tables(ctx, rows: list[dict[str, Any]]) -> None:
                 w["run"].status_text, w["run"].cells, w["run"].cpu_time_s, w["run"].origin]
                for w in rows])
     good = [w for w in rows if w["ok"]]
-    ctx.table("T-DR-2", "Approach V_c/V_t of each model against the DNS, the terms switched "
-              "on in turn (theory.approach): 'seed' the seed's model from the release height "
-              "(leading-order film, drag = weight, C_M = 1), '+JO' Jeffrey & Onishi's exact "
-              "resistance, '+AM' the wall's added mass with its (1/2) m_a' u^2 term, 'full' "
-              "the apparent weight and far drag from rest (the unsteady model); e_AM the "
-              "seed's model with the added mass from far away; e from the full model times "
-              "the seed's contact part exp(-lambda t_c/2m*) with the measured t_c",
+    ctx.table("T-DR-2", "Approach V_c/V_t of each model against the DNS (theory.approach): "
+              + VARIANT_TEXT + "; e_AM the seed's model with the added mass from far away; "
+              "e from the full model times the seed's contact part exp(-lambda t_c/2m*) "
+              "with the measured t_c",
               ["rho_p/rho_f", "eta", "St", "DNS V_c/V_t", "1 - St_c/St", "deficit",
-               "e_AM approach", "seed", "+JO", "+AM", "full", "full - DNS", "DNS e",
-               "e_RB", "e seed (t_c)", "e model"],
+               "e_AM approach", *VARIANTS, "full - DNS", "DNS e", "e_RB", "e seed (t_c)",
+               "e model"],
               [[w["ratio"], w["eta"], w["run"].St, w["run"].Vc_over_Vt, w["vc_rb"],
-                w["deficit"], w["vc_am"], w["vc_seed"], w["vc_+JO"], w["vc_+AM"],
-                w["vc_full"], w["model_err"], w["run"].e, w["vc_rb"], w["e_seed_tc"],
-                w["e_model"]] for w in good])
+                w["deficit"], w["vc_am"], *[w[f"vc_{n}"] for n in VARIANTS], w["model_err"],
+                w["run"].e, w["vc_rb"], w["e_seed_tc"], w["e_model"]] for w in good])
     per = []
     for eta in sorted({w["eta"] for w in good}):
         for ratio in RATIOS:
@@ -190,7 +231,7 @@ def _tables(ctx, rows: list[dict[str, Any]]) -> None:
             if not sel:
                 continue
             row = [ratio, eta, len(sel)]
-            for key in ("vc_rb", "vc_am", "vc_seed", "vc_+JO", "vc_+AM", "vc_full"):
+            for key in ("vc_rb", "vc_am", *(f"vc_{n}" for n in VARIANTS)):
                 err = np.array([w[key] - w["run"].Vc_over_Vt for w in sel])
                 row += [float(np.max(np.abs(err))), float(np.mean(err))]
             err_e = np.array([w["e_model"] - w["run"].e for w in sel])
@@ -198,10 +239,11 @@ def _tables(ctx, rows: list[dict[str, Any]]) -> None:
             row += [float(np.max(np.abs(err_s))), float(np.max(np.abs(err_e)))]
             per.append(row)
             tag = f"r{ratio:g}_eta{eta:g}"
-            ctx.metric(f"model_max_dev_vc_{tag}", row[13])
+            full = 3 + 2 * (2 + list(VARIANTS).index("full"))
+            ctx.metric(f"model_max_dev_vc_{tag}", row[full])
             ctx.metric(f"seed_max_dev_vc_{tag}", row[3])
     cols = ["rho_p/rho_f", "eta", "runs (St >= 2 St_c)"]
-    for name in ("1 - St_c/St", "e_AM", "seed (release)", "+JO", "+AM", "full model"):
+    for name in ("1 - St_c/St", "e_AM", *VARIANTS):
         cols += [f"{name} max |err|", f"{name} mean err"]
     cols += ["e seed (t_c) max |err|", "e model max |err|"]
     ctx.table("T-DR-3", "Each model's error in V_c/V_t per density ratio (runs with "
@@ -351,8 +393,12 @@ def _figures(ctx, good: list[dict[str, Any]]) -> None:
     if len(sel) >= 4:
         X = np.array([FIT_FORMS["A rho_f/rho* - B/St"](w) for w in sel])
         coef, *_ = np.linalg.lstsq(X, np.array([w["deficit"] for w in sel]), rcond=None)
-        S, R = np.meshgrid(np.geomspace(18.0, 1000.0, 200), np.geomspace(5.0, 150.0, 200))
+        st_c = float(M.critical_stokes(0.01))  # the fit holds from 2 St_c, like its data
+        S, R = np.meshgrid(np.geomspace(MODEL_MIN * st_c, 1000.0, 200),
+                           np.geomspace(5.0, 150.0, 200))
         D = coef[0] / (R + 1.0) - coef[1] / S
+        ax.contourf(S, R, D, levels=[-REGIME_TOL, REGIME_TOL], colors=["tab:green"],
+                    alpha=0.12)
         cs = ax.contour(S, R, D, levels=[-REGIME_TOL, REGIME_TOL], colors="gray",
                         linestyles="--")
         ax.clabel(cs, fmt={-REGIME_TOL: f"-{REGIME_TOL:g}", REGIME_TOL: f"+{REGIME_TOL:g}"},
@@ -362,7 +408,7 @@ def _figures(ctx, good: list[dict[str, Any]]) -> None:
     ax.set_xlabel("St")
     ax.set_ylabel("rho_p/rho_f")
     ax.set_title("Where 1 - St_c/St is within 0.03 of the DNS (eta = 0.01);\n"
-                 "dashed: the fitted deficit at +-0.03")
+                 "shaded: the fitted deficit within +-0.03 (St >= 2 St_c)")
     ax.legend(fontsize=8)
     RS.plain_log_ticks(ax, "xy")
     ctx.figure("density_ratio_regime", fig)

@@ -66,10 +66,10 @@ def run(ctx):
         ctx.metric(f"gci_coarse_{q}", res.gci_coarse if res is not None else math.nan)
         ctx.metric(f"extrapolated_{q}", res.phi_ext21 if res is not None else math.nan)
     for i, (r, inf) in enumerate(zip(g.results, g.info, strict=True)):
-        ctx.metric(f"e_level{i + 1}", RS._f(r.get("e")))
-        ctx.metric(f"wall_time_s_level{i + 1}", RS._f(inf.get("wall_time_s")))
-        ctx.metric(f"cpu_time_s_level{i + 1}", RS._f(inf.get("cpu_time_s")))
-        ctx.metric(f"steps_level{i + 1}", RS._f(r.get("steps")))
+        ctx.metric(f"e_level{i + 1}", RS.as_float(r.get("e")))
+        ctx.metric(f"wall_time_s_level{i + 1}", RS.as_float(inf.get("wall_time_s")))
+        ctx.metric(f"cpu_time_s_level{i + 1}", RS.as_float(inf.get("cpu_time_s")))
+        ctx.metric(f"steps_level{i + 1}", RS.as_float(r.get("steps")))
     ctx.metric("St_finest", g.values["St"][-1])
     ctx.metric("viscosity", g.mu)
 
@@ -83,8 +83,8 @@ def run(ctx):
         nx, ny = shapes[i]
         rows.append([f"level {i + 1}", lv[0], lv[1], lv[2], f"{nx} x {ny} = {nx * ny}",
                      g.h[i] / sc.body.radius, g.values["St"][i],
-                     *[g.values[q][i] for q in main_q], RS._f(inf.get("wall_time_s")),
-                     RS._f(inf.get("cpu_time_s")), int(r.get("steps") or 0)])
+                     *[g.values[q][i] for q in main_q], RS.as_float(inf.get("wall_time_s")),
+                     RS.as_float(inf.get("cpu_time_s")), int(r.get("steps") or 0)])
     blank = [""] * 6
     for name, attr in (("observed order p", "p"), ("extrapolated (Richardson)", "phi_ext21"),
                        ("GCI_fine (%)", "gci_fine"), ("GCI_coarse (%)", "gci_coarse"),
@@ -158,8 +158,8 @@ def run(ctx):
         + (f": {100 * e_res.gci_coarse:.3g} % for e." if e_res is not None and e_res.converged
            else ": not meaningful for e here (not converging)."))
     ctx.note("Cost per level (wall / CPU s, steps, cells): " + "; ".join(
-        f"level {i + 1} {g.levels[i]}: {RS._f(inf.get('wall_time_s')):.0f} / "
-        f"{RS._f(inf.get('cpu_time_s')):.0f} s, {r.get('steps')} steps, "
+        f"level {i + 1} {g.levels[i]}: {RS.as_float(inf.get('wall_time_s')):.0f} / "
+        f"{RS.as_float(inf.get('cpu_time_s')):.0f} s, {r.get('steps')} steps, "
         f"{shapes[i][0] * shapes[i][1]} cells ({inf.get('origin')})"
         for i, (r, inf) in enumerate(zip(g.results, g.info, strict=True))))
     _figure(ctx, g)

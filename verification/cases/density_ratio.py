@@ -61,17 +61,23 @@ from verification.case import register
 
 RIGID_ALPHA = 1.0
 RATIOS = [8.0, 27.0, 80.0]
+# points: eta -> density ratio -> target St/St_c (the seed's St_c). Ratio 8's are
+# rebound-st-sweep's rigid points where they can be (cached when that case ran first) and a
+# few more; the heavier bodies reach less than their target St (the drag estimate behind
+# target_stokes assumes a plateau they do not reach), hence their higher targets.
 PARAMS = {
-    # ratio 8's points are rebound-st-sweep's rigid eta = 0.01 ones (cached) and a few more
-    "quick": {"base": "quick", "etas": [0.01],
-              "points": {8.0: [1.25, 2.5, 4.0, 6.0, 12.0, 26.5],
-                         27.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5],
-                         80.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0]},
+    "quick": {"base": "quick",
+              "points": {0.01: {8.0: [1.25, 2.5, 4.0, 6.0, 12.0, 26.5],
+                                27.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5],
+                                80.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0]}},
               "model_criterion": False},
-    "full": {"base": "full", "etas": [0.01, 0.1],
-             "points": {8.0: [1.25, 2.0, 4.0, 6.0, 10.0, 15.0, 26.5],
-                        27.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0],
-                        80.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0]},
+    "full": {"base": "full",
+             "points": {0.01: {8.0: [1.25, 2.0, 4.0, 6.0, 10.0, 15.0, 26.5],
+                               27.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0],
+                               80.0: [1.5, 2.5, 4.0, 6.0, 10.0, 16.0, 26.5, 45.0]},
+                        0.1: {8.0: [2.0, 4.0, 8.0, 16.0, 30.0],
+                              27.0: [2.0, 4.0, 8.0, 16.0, 30.0],
+                              80.0: [2.0, 4.0, 8.0, 16.0, 30.0]}},
              "model_criterion": True},
 }
 QUASI_STEADY_TOL, QUASI_STEADY_MIN = 0.03, 4.0  # |dev| <= 0.03 for St >= 4 St_c
@@ -112,7 +118,8 @@ def run(ctx):
     base = RS.base_scene(p["base"])
     scenes = [RS.st_scene(base, k * float(M.critical_stokes(eta)), eta, RIGID_ALPHA,
                           **{"body.density": ratio * base.fluid.density})
-              for eta in p["etas"] for ratio, ks in sorted(p["points"].items()) for k in ks]
+              for eta, by_ratio in sorted(p["points"].items())
+              for ratio, ks in sorted(by_ratio.items()) for k in ks]
     runs = RS.runs_of(scenes, ctx, "density-ratio")
     rows = [_analyse(s, r) for s, r in zip(scenes, runs, strict=True)]
     _add_models(ctx, rows)
@@ -326,9 +333,25 @@ def _fits(ctx, good: list[dict[str, Any]]) -> None:
         summary.append([name, *[float(c) for c in coef], *([math.nan] * (3 - len(coef))),
                         float(np.sqrt(np.mean(res**2))), float(np.max(np.abs(res))), len(y)])
         resid_rows[name] = res
+    # what the unsteady model misses, in the same form: (DNS - model) = a rho_f/rho* - b/St
+    y_m = np.array([w["run"].Vc_over_Vt - w["vc_full"] for w in sel])
+    X = np.array([FIT_FORMS["A rho_f/rho* - B/St"](w) for w in sel])
+    coef_m, *_ = np.linalg.lstsq(X, y_m, rcond=None)
+    res_m = y_m - X @ coef_m
+    summary.append(["unsteady model's miss, DNS - model = a rho_f/rho* - b/St",
+                    float(coef_m[0]), float(coef_m[1]), math.nan,
+                    float(np.sqrt(np.mean(res_m**2))), float(np.max(np.abs(res_m))), len(y)])
+    ctx.metric("model_miss_a", float(coef_m[0]))
+    ctx.metric("model_miss_b", float(coef_m[1]))
+    ctx.note(f"what the unsteady model misses: DNS - model = {coef_m[0]:+.3f} rho_f/rho* "
+             f"{-coef_m[1]:+.3f}/St (RMS residual {np.sqrt(np.mean(res_m**2)):.4f}); a "
+             "negative first coefficient is a fluid-inertia loss beyond the potential-flow "
+             f"added mass, of the size of {-2.0 * coef_m[0]:.2f} more added-mass "
+             "coefficient at contact in the energy balance (V_c/V_t ~ 1 - dC/(2(rho_p/rho_f "
+             "+ 1)))")
     ctx.table("T-DR-4", "Fits of the approach deficit (1 - St_c/St) - V_c/V_t, eta = 0.01, "
               "runs with St >= 2 St_c: coefficients (A, then C or B, then B), RMS and largest "
-              "residual",
+              "residual; last row: the same form fitted to what the unsteady model misses",
               ["form", "coef 1", "coef 2", "coef 3", "RMS residual", "max |residual|", "runs"],
               summary)
     names = list(FIT_FORMS)

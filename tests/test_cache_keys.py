@@ -248,6 +248,21 @@ def test_the_solver_closure_holds_no_verification_or_benchmark_file():
     assert {"core", "verification", "benchmarks"} <= set(packages)
 
 
+def test_the_dns_key_leaves_out_the_reference_models_and_each_case_takes_its_own():
+    """On the real tree: editing a reduced model or a closed form (theory.seed, ode,
+    added_mass, approach, lubrication) reruns no DNS, and only the cases that import it."""
+    from verification.case import discover
+
+    solver = set(prov.code_inputs("core.simulation"))
+    models = {"theory/seed.py", "theory/ode.py", "theory/added_mass.py", "theory/approach.py",
+              "theory/lubrication.py"}
+    assert not solver & models
+    assert {"theory/drag.py", "theory/dimensionless.py"} <= solver  # the solver uses these
+    users = {cid for cid, case in discover().items()
+             if "theory/approach.py" in prov.code_inputs(case.module)}
+    assert users == {"density-ratio"}
+
+
 def test_every_package_on_disk_is_listed_in_pyproject():
     """The keys follow every package on disk; a non-editable install takes only the listed
     ones: a package missing from the list would be code the report ran but a user lacks."""

@@ -284,3 +284,23 @@ def test_tridiagonal_numba_matches_numpy(m, n, seed, pin):
             res = res[1:]
         scale = np.abs(T).sum(1).max() * np.abs(x_n[k]).max() + np.abs(r[k]).max()
         assert np.max(np.abs(res), initial=0.0) <= 1e2 * EPS * scale
+
+
+def test_inverse_norm_estimate_is_reproducible_and_leaves_the_global_generator_alone():
+    """The poisson-exact case publishes Higham's estimate of ``||G||_inf``: the same number
+    at every call (its start vectors come from a fixed seed), and the caller's numpy global
+    random state is what it was. On a small grid the estimate is checked against the exact
+    norm (the dense inverse): Higham's estimator never overestimates."""
+    from verification.cases.poisson_exact import inverse_norm_inf
+
+    grid = Grid(uniform_axis(0, 1, 12), uniform_axis(0, 2, 9, "symmetry", "wall"))
+    fd = FastDiagonalization(*operators(grid, "p"), 0.0, -1.0)
+    np.random.seed(5)
+    before = np.random.get_state()[1].copy()
+    a, b = inverse_norm_inf(fd), inverse_norm_inf(fd)
+    assert a == b
+    assert np.array_equal(np.random.get_state()[1], before)
+    n = 12 * 9
+    G = np.array([fd.solve(e.reshape(12, 9)).ravel() for e in np.eye(n)]).T
+    exact = float(np.max(np.abs(G).sum(axis=1)))
+    assert a <= exact * (1 + 1e-12) and a >= 0.3 * exact

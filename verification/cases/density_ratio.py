@@ -129,8 +129,8 @@ def run(ctx):
             ctx.note(f"rho_p/rho_f = {w['ratio']:g}, eta {w['eta']:g}, target St "
                      f"{w['run'].target_st:g}: {w['run'].status_text} - not used")
     _tables(ctx, rows)
-    _criteria(ctx, good, p)
-    _fits(ctx, good)
+    fit = _fits(ctx, good)
+    _criteria(ctx, good, p, fit)
     _figures(ctx, good)
     ctx.metric("n_runs", len(rows))
     ctx.metric("n_no_plateau", sum(1 for w in good if not w["run"].plateau))
@@ -264,10 +264,28 @@ def _sel(good, ratio: float, k_min: float, eta: float = 0.01):
     return [w for w in good if w["ratio"] == ratio and w["eta"] == eta and w["k"] >= k_min]
 
 
-def _criteria(ctx, good: list[dict[str, Any]], p: dict[str, Any]) -> None:
+def _criteria(ctx, good: list[dict[str, Any]], p: dict[str, Any],
+              fit: tuple[float, float] | None) -> None:
     qs = _sel(good, 80.0, QUASI_STEADY_MIN)
     dev = max((abs(w["deficit"]) for w in qs), default=math.nan)
-    ctx.check("quasi_steady_dev", dev, "<=", QUASI_STEADY_TOL)
+    if not ctx.check("quasi_steady_dev", dev, "<=", QUASI_STEADY_TOL) and qs and fit:
+        worst = max(qs, key=lambda w: abs(w["deficit"]))
+        A, B = fit
+        share, slow = A / 81.0, B / worst["run"].St
+        st_ok = B / (QUASI_STEADY_TOL + share)  # where A/81 - B/St = -0.03
+        ctx.metric("quasi_steady_st_min_fit", st_ok)
+        ctx.note(f"quasi_steady_dev fails by {dev - QUASI_STEADY_TOL:.4f}: at rho_p/rho_f = "
+                 f"80, St = {worst['run'].St:.4g} ({worst['k']:.2f} St_c), V_c/V_t = "
+                 f"{worst['run'].Vc_over_Vt:.4f} against 1 - St_c/St = {worst['vc_rb']:.4f}. "
+                 f"The fit (T-DR-4) splits the deficit {worst['deficit']:+.4f} there into "
+                 f"the fluid's inertia {share:+.4f} and the viscous-time term {-slow:+.4f}: "
+                 "the body is faster than the seed's model because the weight pushes on "
+                 "while the drag falls with the speed (the seed's 'drag = weight at every "
+                 "position'), not because of inertia, and the unsteady model, which has that "
+                 f"term, is within {abs(worst['vc_full'] - worst['run'].Vc_over_Vt):.4f} "
+                 f"there. By the fit the seed's model is within {QUASI_STEADY_TOL:g} at this "
+                 f"density ratio from St = {st_ok:.0f} ({st_ok / worst['run'].St * worst['k']:.1f} "
+                 "St_c) on")
     e_dev = max((abs(w["run"].e - w["e_seed_tc"]) for w in qs), default=math.nan)
     ctx.metric("quasi_steady_e_vs_seed_tc", e_dev)
     ctx.note(f"rho_p/rho_f = 80, St >= {QUASI_STEADY_MIN:g} St_c ({len(qs)} runs): largest "
@@ -319,11 +337,12 @@ FIT_FORMS = {
 }
 
 
-def _fits(ctx, good: list[dict[str, Any]]) -> None:
+def _fits(ctx, good: list[dict[str, Any]]) -> tuple[float, float] | None:
+    """The deficit fits (T-DR-4, T-DR-5); returns (A, B) of ``A rho_f/rho* - B/St``."""
     sel = [w for w in good if w["k"] >= MODEL_MIN and w["eta"] == 0.01]
     if len(sel) < 4:
         ctx.note("too few runs with St >= 2 St_c for the deficit fit")
-        return
+        return None
     y = np.array([w["deficit"] for w in sel])
     summary, resid_rows = [], {}
     for name, features in FIT_FORMS.items():
@@ -368,6 +387,7 @@ def _fits(ctx, good: list[dict[str, Any]]) -> None:
              f"{summary[0][4]:.4f}, largest {summary[0][5]:.4f}; the first term is the "
              "fluid's inertia (its share of the total), the second the viscous time scale "
              "(the weight pushes on while the drag falls with the speed)")
+    return float(A), float(B)
 
 
 # --------------------------------------------------------------------------- figures

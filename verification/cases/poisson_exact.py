@@ -148,7 +148,15 @@ def inverse_norm_inf(fd: FastDiagonalization, scale: np.ndarray | None = None) -
         M = np.array([m(e) for e in np.eye(n)]).T
         return float(np.max(np.abs(M).sum(axis=1)))
     op = spla.LinearOperator((n, n), matvec=m_t, rmatvec=m, dtype=float)
-    return float(spla.onenormest(op, t=4))
+    # Higham's estimator draws its start vectors from numpy's global generator: a fixed seed
+    # (the caller's generator state put back afterwards) makes the estimate, a published
+    # metric, the same at every run
+    state = np.random.get_state()
+    np.random.seed(20261217)
+    try:
+        return float(spla.onenormest(op, t=4))
+    finally:
+        np.random.set_state(state)
 
 
 DENSE_MAX = 1200  # systems up to this size get |G| exactly (dense), larger ones an estimate

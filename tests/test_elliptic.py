@@ -295,11 +295,11 @@ def test_inverse_norm_estimate_is_reproducible_and_leaves_the_global_generator_a
 
     grid = Grid(uniform_axis(0, 1, 12), uniform_axis(0, 2, 9, "symmetry", "wall"))
     fd = FastDiagonalization(*operators(grid, "p"), 0.0, -1.0)
-    np.random.seed(5)
-    before = np.random.get_state()[1].copy()
+    np.random.seed(5)  # noqa: NPY002 (the legacy global state is the subject)
+    before = np.random.get_state()[1].copy()  # noqa: NPY002
     a, b = inverse_norm_inf(fd), inverse_norm_inf(fd)
     assert a == b
-    assert np.array_equal(np.random.get_state()[1], before)
+    assert np.array_equal(np.random.get_state()[1], before)  # noqa: NPY002
     n = 12 * 9
     G = np.array([fd.solve(e.reshape(12, 9)).ravel() for e in np.eye(n)]).T
     exact = float(np.max(np.abs(G).sum(axis=1)))

@@ -151,12 +151,12 @@ def inverse_norm_inf(fd: FastDiagonalization, scale: np.ndarray | None = None) -
     # Higham's estimator draws its start vectors from numpy's global generator: a fixed seed
     # (the caller's generator state put back afterwards) makes the estimate, a published
     # metric, the same at every run
-    state = np.random.get_state()
-    np.random.seed(20261217)
+    state = np.random.get_state()  # noqa: NPY002 (scipy draws from it)
+    np.random.seed(20261217)  # noqa: NPY002
     try:
         return float(spla.onenormest(op, t=4))
     finally:
-        np.random.set_state(state)
+        np.random.set_state(state)  # noqa: NPY002
 
 
 DENSE_MAX = 1200  # systems up to this size get |G| exactly (dense), larger ones an estimate

@@ -11,6 +11,12 @@ buoyant weight) is held constant; the motion is then integrated *exactly*:
 
 So the only time-discretization error of a contact comes from how the caller evaluates the
 external force (the fluid coupling), which is what ``contact-oscillator`` measures.
+
+With a sub-grid film correction (``core/film.py``, scenes with ``[lubrication]``) the
+wall-normal motion below the activation gap also feels ``-c(h) V``: in free flight it is
+sub-cycled inside the step (each sub-step exact for ``c`` frozen at its mid gap, the gap
+changing by at most :data:`FILM_SUBSTEP_GAP` of its distance to the cut-off), and in contact
+``c(eta R)`` joins the contact's dashpot, which the oscillator integrates exactly.
 """
 
 from __future__ import annotations
@@ -22,9 +28,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from core.contact import SpringContact
+from core.film import FilmCorrection
 
 MOTIONS = ("free", "prescribed", "fixed")
 DOFS = ("x", "y", "rotation")
+FILM_SUBSTEP_GAP = 0.05  # a film sub-step moves the gap by at most this share of h - eta R
+FILM_MAX_SUBSTEPS = 100_000
 
 
 @dataclass(frozen=True)
@@ -60,6 +69,7 @@ class RigidDisc:
     motion: str = "free"
     dofs: tuple[str, ...] = ("y",)
     contact: SpringContact | None = None
+    film: FilmCorrection | None = None
     events: list[ContactEvent] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -130,6 +140,18 @@ class RigidDisc:
                 y, v = y + v * remaining + 0.5 * fy / m * remaining**2, v + fy / m * remaining
                 break
             y0 = c.threshold(self.radius)
+            if not in_contact and self.film is not None and \
+                    y - c.wall_y - self.radius < self.film.activation_gap:
+                tau, y, v, hit = _film_flight(y, v, fy, m, self.film, c.wall_y + self.radius,
+                                              y0, remaining)
+                t += tau
+                remaining -= tau
+                if hit:
+                    k, cn, t_h = c.stiffness_and_damping(m, self.radius, v)
+                    in_contact = True
+                    if record:
+                        self.events.append(ContactEvent("onset", t, y, v, k, t_h))
+                continue
             if not in_contact:
                 tau = _free_hit_time(y - y0, v, fy / m, remaining)
                 if tau is None:
@@ -144,7 +166,8 @@ class RigidDisc:
                 if record:
                     self.events.append(ContactEvent("onset", t, y, v, k, t_h))
                 continue
-            tau, d_end, v_end, left = _oscillator(y - y0, v, fy, m, k, cn, remaining)
+            c_film = self.film.coefficient(0.0) if self.film is not None else 0.0
+            tau, d_end, v_end, left = _oscillator(y - y0, v, fy, m, k, cn + c_film, remaining)
             y, v = y0 + d_end, v_end
             t += tau
             remaining -= tau
@@ -155,6 +178,51 @@ class RigidDisc:
                 self.events.append(ContactEvent("end", t, y, v, k))
             k, cn = 0.0, 0.0
         return y, v, replace(s, in_contact=in_contact, k_n=k, c_n=cn)
+
+
+def _film_flight(y: float, v: float, f: float, m: float, film: FilmCorrection, y_wall: float,
+                 y_hit: float, dt: float) -> tuple[float, float, float, bool]:
+    """Free flight under the constant force ``f`` and the film's ``-c(h) v`` (``h = y -
+    y_wall``), for at most ``dt``: returns ``(tau, y, v, hit)``, the time used, the state
+    then and whether the contact threshold ``y_hit`` was reached (then ``y = y_hit``). It
+    also stops, early, when the gap leaves the activation band (the caller goes on with the
+    plain free flight)."""
+    used = 0.0
+    for _ in range(FILM_MAX_SUBSTEPS):
+        left = dt - used
+        if left <= 0.0:
+            break
+        h = y - y_wall
+        if h >= film.activation_gap and v >= 0.0:
+            break
+        room = max(y - y_hit, 1e-3 * film.cutoff)  # distance to the cut-off, floored
+        tau = left if v == 0.0 else min(left, FILM_SUBSTEP_GAP * room / abs(v))
+        tau = max(tau, min(left, 1e-12 * dt))
+        c = film.coefficient(y + 0.5 * v * tau - y_wall)  # frozen at the mid gap
+        y1, v1 = _damped_flight(y, v, f, m, c, tau)
+        if y1 <= y_hit:  # the threshold inside this sub-step: find it
+            def above(t: float, y=y, v=v, c=c) -> float:
+                return _damped_flight(y, v, f, m, c, t)[0] - y_hit
+
+            s = brentq(above, 0.0, tau, xtol=1e-15 * max(tau, 1e-300),
+                       rtol=4 * np.finfo(float).eps)
+            _, v_hit = _damped_flight(y, v, f, m, c, s)
+            return used + s, y_hit, v_hit, True
+        y, v = y1, v1
+        used += tau
+    return used, y, v, False
+
+
+def _damped_flight(y: float, v: float, f: float, m: float, c: float,
+                   t: float) -> tuple[float, float]:
+    """``m v' = f - c v`` from ``(y, v)`` after ``t``, exactly (constant acceleration when
+    ``c = 0``)."""
+    if c == 0.0:
+        return y + v * t + 0.5 * f / m * t * t, v + f / m * t
+    lam = c / m
+    v_inf = f / c
+    e = math.exp(-lam * t)
+    return y + v_inf * t + (v - v_inf) * (-math.expm1(-lam * t)) / lam, v_inf + (v - v_inf) * e
 
 
 def _free_hit_time(d: float, v: float, a: float, dt: float) -> float | None:

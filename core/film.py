@@ -1,0 +1,111 @@
+"""Sub-grid lubrication: the part of the film force between the disc and the wall that the
+grid does not resolve, added to the body's equation when the scene asks for it
+(``[lubrication]``; absent, nothing here is built and the solver is unchanged).
+
+The exact Stokes force on a cylinder of radius ``R`` moving toward a plane wall at gap
+``h`` with speed ``V`` is ``-mu V f(h/R)`` per unit length, ``f`` Jeffrey & Onishi's
+resistance (``theory.lubrication``, exact; the seed's eq. Flub is its leading term). The
+volume-fraction IBM resolves ``r(s) mu V f``, where ``r`` depends on ``s = h/Delta`` alone,
+the cells of side ``Delta`` across the gap (``verification/film_calibration.py`` measures it
+on the frozen-gap Stokes problem; ``lubrication-correction`` checks it on other grids):
+``r -> 0`` when the gap is a fraction of a cell, ``r ~ 1 - 0.45/s`` far from the wall. The
+correction adds what is missing and nothing the grid already has:
+
+    F_film(h, V) = -c(h) V,   c(h) = mu f(h_e/R) (1 - r(h_e/Delta)),  h_e = max(h, eta R),
+
+below the activation gap ``h_a = n_a Delta`` (``activation_cells``), zero above it. It
+saturates at the contact cut-off ``eta R``: in contact the film's damping stays ``c(eta R)``
+and the spring takes over, as in the seed. Normal motion only: the scene must move the body
+along y alone (the tangential and rotational film forces are not corrected).
+
+The body integrates it in sub-steps in the gap and as a constant damping during contact
+(``core.body``).
+
+This is the one module of the solver that needs a reference formula: Jeffrey & Onishi's
+resistance (``theory.lubrication``), which the correction adds to the DNS's force.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from theory.lubrication import FORCES
+
+# r(s) = F_grid/F_JO at s = h/Delta cells across the gap, measured by
+# ``python -m verification.film_calibration`` (uniform square cells Delta = R/25 near the
+# gap, box 160 R, steady Stokes; core of 2026-12-17)
+RESOLVED_FRACTION = (
+    (0.005, 0.00086), (0.01, 0.00235), (0.02, 0.00632), (0.03, 0.01115), (0.05, 0.02244),
+    (0.07, 0.03514), (0.1, 0.05581), (0.15, 0.09256), (0.2, 0.13038), (0.3, 0.20489),
+    (0.5, 0.33942), (0.7, 0.44924), (1.0, 0.57078), (1.5, 0.69270), (2.0, 0.76976),
+    (3.0, 0.84863), (4.0, 0.88844), (6.0, 0.92707), (8.0, 0.94546), (12.0, 0.96295),
+    (16.0, 0.97131), (24.0, 0.97943),
+)
+MODELS = ("jeffrey-onishi",)
+
+
+def _resolved_fraction_function():
+    s, r = (np.array(v, dtype=float) for v in zip(*RESOLVED_FRACTION, strict=True))
+    inner = PchipInterpolator(np.log(s), np.log(r), extrapolate=False)
+    lo_slope = math.log(r[1] / r[0]) / math.log(s[1] / s[0])  # r ~ s^p below the table
+    hi_gap = 1.0 - r[-1]  # 1 - r ~ 1/s above it
+
+    def fraction(x: float) -> float:
+        if x <= 0.0:
+            return 0.0
+        if x < s[0]:
+            return float(r[0] * (x / s[0]) ** lo_slope)
+        if x > s[-1]:
+            return float(1.0 - hi_gap * s[-1] / x)
+        return float(math.exp(inner(math.log(x))))
+
+    return fraction
+
+
+resolved_fraction = _resolved_fraction_function()
+resolved_fraction.__doc__ = ("The grid's share ``r(s)`` of the exact film force at ``s = "
+                             "h/Delta`` cells across the gap (table :data:`RESOLVED_FRACTION`, "
+                             "monotone cubic in log-log; power law below it, ``1 - c/s`` "
+                             "above).")
+
+
+@dataclass(frozen=True)
+class FilmCorrection:
+    """The correction of a scene: fluid viscosity ``mu``, body ``radius``, contact cut-off
+    ``eta`` (so the saturation gap is ``eta R``), the cell side ``spacing`` at the gap and
+    ``activation_cells`` (``h_a = activation_cells * spacing``). SI units."""
+
+    mu: float
+    radius: float
+    eta: float
+    spacing: float
+    activation_cells: float
+
+    def __post_init__(self) -> None:
+        for name in ("mu", "radius", "eta", "spacing", "activation_cells"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"FilmCorrection.{name} must be finite and > 0; got {v!r}")
+        if not self.cutoff < self.activation_gap:
+            raise ValueError(f"the activation gap {self.activation_gap:.3g} m is not above "
+                             f"the cut-off eta R = {self.cutoff:.3g} m")
+
+    @property
+    def cutoff(self) -> float:
+        return self.eta * self.radius
+
+    @property
+    def activation_gap(self) -> float:
+        return self.activation_cells * self.spacing
+
+    def coefficient(self, gap: float) -> float:
+        """``c(h)`` (N s/m^2): the correction's force is ``-c(h) V`` per unit length."""
+        if gap >= self.activation_gap:
+            return 0.0
+        h = max(gap, self.cutoff)
+        f = FORCES["jeffrey-onishi"][0](h / self.radius)
+        return self.mu * f * (1.0 - resolved_fraction(h / self.spacing))

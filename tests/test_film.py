@@ -1,0 +1,104 @@
+"""The sub-grid film correction (core/film.py) and the body's integration of it
+(core/body.py): the grid's resolved fraction, the correction's coefficient, and the
+approach and contact against an accurate ODE solution of the same equations."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from core.body import BodyState, RigidDisc
+from core.contact import SpringContact
+from core.film import RESOLVED_FRACTION, FilmCorrection, resolved_fraction
+from theory.lubrication import jeffrey_onishi
+
+R, MU, ETA = 1e-3, 0.017, 0.01
+
+
+def film(spacing=2 * R / 15, cells=4.0, eta=ETA):
+    return FilmCorrection(mu=MU, radius=R, eta=eta, spacing=spacing, activation_cells=cells)
+
+
+def test_the_resolved_fraction_interpolates_its_table_and_has_the_right_limits():
+    for s, r in RESOLVED_FRACTION:
+        assert resolved_fraction(s) == pytest.approx(r, rel=1e-12)
+    s = np.geomspace(1e-4, 1e3, 400)
+    r = np.array([resolved_fraction(x) for x in s])
+    assert np.all(np.diff(r) > 0) and r[0] > 0 and r[-1] < 1
+    assert resolved_fraction(1e3) == pytest.approx(1.0, abs=1e-3)  # ~1 - c/s
+    assert resolved_fraction(0.0) == 0.0
+
+
+def test_the_coefficient_adds_what_the_grid_misses_and_saturates_at_the_cutoff():
+    f = film()
+    for h_over_r in (0.02, 0.1, 0.3):
+        h = h_over_r * R
+        exact = MU * float(jeffrey_onishi(1.0 + h_over_r))
+        assert f.coefficient(h) == pytest.approx(exact * (1 - resolved_fraction(h / f.spacing)),
+                                                 rel=1e-12)
+    assert f.coefficient(0.5 * f.cutoff) == f.coefficient(f.cutoff) == f.coefficient(0.0)
+    assert f.coefficient(f.activation_gap) == 0.0 and f.coefficient(2 * R) == 0.0
+
+
+@pytest.mark.parametrize("kw, word", [({"cells": 0.05}, "not above the cut-off"),
+                                      ({"spacing": -1.0}, "spacing")])
+def test_a_correction_that_cannot_act_is_refused(kw, word):
+    with pytest.raises(ValueError, match=word):
+        film(**kw)
+
+
+def _disc(corr):
+    contact = SpringContact(eta=ETA, alpha=1.0, youngs_modulus=3e9, wall_y=0.0)
+    return RigidDisc(radius=R, density=8000.0, rho_f=1000.0, contact=contact, film=corr)
+
+
+def test_the_approach_in_the_film_matches_an_accurate_solution():
+    """``m v' = -W' - c(h) v`` from 1.5 R at -0.3 m/s: contact time and speed against LSODA
+    at rtol 1e-11, the step 2e-4 s (20 times the film's time scale at the cut-off)."""
+    corr = film()
+    disc = _disc(corr)
+    s = BodyState(t=0.0, x=0.0, y=1.5 * R, theta=0.0, u=0.0, v=-0.3, omega=0.0)
+    while not disc.events and s.t < 0.1:
+        s = disc.advance(s, 2e-4, np.zeros(3))
+    onset = disc.events[0]
+    m, w = disc.mass, disc.buoyant_weight
+
+    def rhs(t, yv):
+        return [yv[1], (-w - corr.coefficient(yv[0] - R) * yv[1]) / m]
+
+    def hit(t, yv):
+        return yv[0] - (1 + ETA) * R
+    hit.terminal = True
+    ref = solve_ivp(rhs, (0, 0.1), [1.5 * R, -0.3], method="LSODA", rtol=1e-11,
+                    atol=[1e-15, 1e-13], events=hit)
+    assert onset.t == pytest.approx(ref.t_events[0][0], rel=2e-5)
+    assert onset.v == pytest.approx(ref.y_events[0][0][1], rel=3e-4)
+
+
+def test_in_contact_the_films_damping_joins_the_spring():
+    """The rebound's exit speed with the film is the damped oscillator's with the dashpot
+    ``c(eta R)`` (and no film force once the gap is above the activation gap)."""
+    corr = film()
+    disc = _disc(corr)
+    y0 = (1 + ETA) * R
+    s = BodyState(t=0.0, x=0.0, y=y0 + 1e-9, theta=0.0, u=0.0, v=-0.2, omega=0.0)
+    while len(disc.events) < 2 and s.t < 0.05:
+        s = disc.advance(s, 2e-6, np.full(3, 0.0) + [0, disc.buoyant_weight, 0])
+    onset, end = disc.events[:2]
+    m = disc.mass
+    gamma = corr.coefficient(0.0) / (2 * m)
+    wd = math.sqrt(onset.k_n / m - gamma**2)
+    # x(t) = -(V_c/wd) e^(-gamma t) sin(wd t): back at x = 0 after pi/wd
+    assert end.t - onset.t == pytest.approx(math.pi / wd, rel=1e-6)
+    assert end.v / onset.v == pytest.approx(-math.exp(-gamma * math.pi / wd), rel=1e-6)
+
+
+def test_the_resolved_fraction_is_the_grids_on_another_grid():
+    """The table (measured at Delta = R/25) on a grid twice as coarse: r within 1.5 %."""
+    from verification.film_calibration import resolved_fraction as measured
+
+    for s in (0.1, 1.0, 4.0):
+        assert measured(s, spacing=2.0 / 25.0) == pytest.approx(resolved_fraction(s), rel=0.015)

@@ -1,0 +1,96 @@
+"""The helpers of the ``lubrication-correction`` case (verification/cases/
+lubrication_correction.py) and one small run of the case itself: which activations a grid
+allows, the corrected force, the activation a grid would need for a tolerance, the extent
+of the square cells, and a record whose numbers obey the identity the case relies on
+(below the activation gap the corrected error is ``r_grid - r_table``; above it nothing
+changes)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from core.film import FilmCorrection, resolved_fraction
+from theory.lubrication import jeffrey_onishi
+from verification.cases.lubrication_correction import (
+    allowed_activations,
+    corrected_force,
+    needed_activation,
+    uniform_extent,
+)
+
+
+def test_an_activation_gap_above_the_radius_is_not_allowed():
+    assert allowed_activations(2.0 / 15.0, [4, 8]) == [4]  # 8 cells: 1.07 R
+    assert allowed_activations(2.0 / 30.0, [4, 8]) == [4, 8]
+    assert allowed_activations(0.125, [8, 9]) == [8]  # exactly R is allowed
+    assert allowed_activations(2.0, [1]) == []
+
+
+def test_the_correction_restores_the_exact_force_of_a_grid_that_resolves_the_table_share():
+    spacing = 2.0 / 15.0
+    corr = FilmCorrection(mu=1.0, radius=1.0, eta=1e-4, spacing=spacing, activation_cells=4)
+    for d in (1.001, 1.05, 1.1, 1.5):
+        gap = d - 1.0
+        jo = float(jeffrey_onishi(d))
+        grid_force = resolved_fraction(gap / spacing) * jo
+        assert corrected_force(grid_force, corr, gap, -1.0) == pytest.approx(jo, rel=1e-13)
+        # a body moving away feels the film pulling it back: the correction changes sign
+        assert corrected_force(-grid_force, corr, gap, 1.0) == pytest.approx(-jo, rel=1e-13)
+    for gap in (corr.activation_gap, 1.0):  # at and above h_a: the grid's force, bit for bit
+        assert corrected_force(26.021, corr, gap, -1.0) == 26.021
+
+
+def test_the_needed_activation_is_the_largest_gap_the_grid_misses():
+    s = [0.0075, 0.75, 3.75, 7.5]
+    dev = [1e-4, 0.006, -0.006, -0.008]
+    assert needed_activation(s, [-0.99, -0.52, -0.126, -0.066], dev, 0.03) == 7.5
+    assert needed_activation(s, [-0.99, -0.52, -0.029, -0.02], dev, 0.03) == 0.75
+    assert needed_activation(s, [-0.02, 0.01, 0.0, 0.029], dev, 0.03) == 0.0
+    # the correction itself misses by more than the tolerance below the miss: none helps
+    assert math.isnan(needed_activation(s, [-0.99, -0.52, -0.126, -0.066],
+                                        [1e-4, 0.04, 0.0, 0.0], 0.03))
+
+
+def test_uniform_extent_stops_at_the_first_cell_of_another_width():
+    assert uniform_extent(np.array([0.0, 1.0, 2.0, 3.0, 4.5, 7.0]), 1.0) == 3.0
+    assert uniform_extent(np.array([0.0, 0.5, 1.0]), 0.5) == 1.0
+    assert uniform_extent(np.array([0.0, 2.0, 3.0]), 1.0) == 0.0
+    from verification.film_calibration import uniform_gap_grid
+
+    spacing = 2.0 / 15.0
+    g = uniform_gap_grid(1.5, spacing)
+    assert uniform_extent(g.x.faces, spacing) == pytest.approx(11 * spacing, rel=1e-12)
+    assert uniform_extent(g.y.faces, spacing) == pytest.approx(22 * spacing, rel=1e-12)
+
+
+def test_a_small_run_of_the_case_obeys_the_corrections_identity(tmp_path):
+    """15 cells per diameter at d/a = 1.1 (corrected: the error is r_grid - r_table) and
+    2 (above h_a = 0.53 R: untouched, the grid's -6.6 %, so the 3 % criterion fails and
+    the record says which activation would be needed)."""
+    from verification import case as case_mod
+
+    case = case_mod.discover()["lubrication-correction"]
+    small = {**case.params["quick"], "d_over_a": [1.1, 2.0], "cells_per_diameter": [15],
+             "interpolation_check": []}
+    rec = case_mod.run_case(dataclasses.replace(case, params={"quick": small}), "quick",
+                            tmp_path)
+    m = rec["metrics"]
+    r_grid = 1.0 + m["rel_error_uncorrected_cpd15_d1.1"]
+    assert m["rel_error_corrected_cpd15_d1.1"] == pytest.approx(
+        r_grid - resolved_fraction(0.1 / (2.0 / 15.0)), abs=1e-12)
+    assert abs(m["rel_error_corrected_cpd15_d1.1"]) < 0.01
+    assert m["rel_error_corrected_cpd15_d2"] == m["rel_error_uncorrected_cpd15_d2"]
+    assert -0.08 < m["rel_error_corrected_cpd15_d2"] < -0.05
+    assert m["max_change_above_activation"] == 0.0
+    assert m["activation_needed_cells_cpd15"] == pytest.approx(7.5, rel=1e-12)
+    assert rec["criteria_passed"] == {"square_cells_at_the_gap": True,
+                                      "max_rel_error_corrected_cpd15": False,
+                                      "no_double_counting": True,
+                                      "max_resolved_fraction_deviation": True}
+    assert any("FAILS by" in n and "above 7.5 cells" in n for n in rec["notes"])
+    assert (tmp_path / "tables" / "T-LUBC-1.md").is_file()
+    assert (tmp_path / "figures" / "lubrication_correction.png").is_file()

@@ -355,7 +355,7 @@ def neck_half_width(radius: float, eta: float) -> float:
 
 def rebound_bands(radius: float, eta: float, y_release: float,
                   cells_per_diameter: float = 30.0, gap_cells: int = 20,
-                  x_gap_cells_per_radius: float = 100.0):
+                  x_gap_cells_per_radius: float = 100.0, with_wall_band: bool = True):
     """Bands ``(start, end, h)`` in x and y of the rebound grid (coordinates from the
     symmetry line and from the wall).
 
@@ -369,6 +369,8 @@ def rebound_bands(radius: float, eta: float, y_release: float,
     """
     d = 2.0 * radius
     h_body = d / cells_per_diameter
+    if not with_wall_band:  # no band finer than the body's: a film correction's grid
+        return ([(0.0, 1.5 * radius, h_body)], [(0.0, y_release + 1.5 * radius, h_body)])
     film, h_wall = wall_band(radius, eta, gap_cells, h_body)
     ybands = [(0.0, film, h_wall), (film, y_release + 1.5 * radius, h_body)]
     h_neck = min(radius / x_gap_cells_per_radius, h_body)
@@ -389,6 +391,7 @@ def rebound_grid(
     ratio: float = 1.1,
     bc_x: tuple[str, str] = ("symmetry", "wall"),
     bc_y: tuple[str, str] = ("wall", "wall"),
+    with_wall_band: bool = True,
 ) -> Grid:
     """The seed's half-domain grid for a disc settling on the wall ``y = 0``.
 
@@ -397,7 +400,7 @@ def rebound_grid(
     ends by geometric stretching at most ``ratio``.
     """
     xbands, ybands = rebound_bands(radius, eta, y_release, cells_per_diameter, gap_cells,
-                                   x_gap_cells_per_radius)
+                                   x_gap_cells_per_radius, with_wall_band)
     return Grid(banded_axis(0.0, x_extent, xbands, ratio, *bc_x),
                 banded_axis(0.0, y_extent, ybands, ratio, *bc_y))
 
@@ -405,11 +408,12 @@ def rebound_grid(
 def rebound_cell_counts(radius: float, eta: float, x_extent: float, y_extent: float,
                         y_release: float, cells_per_diameter: float = 30.0,
                         gap_cells: int = 20, x_gap_cells_per_radius: float = 100.0,
-                        ratio: float = 1.1) -> tuple[tuple[int, float], tuple[int, float]]:
+                        ratio: float = 1.1, with_wall_band: bool = True
+                        ) -> tuple[tuple[int, float], tuple[int, float]]:
     """``((nx, x_end), (ny, y_end))``: the cells of :func:`rebound_grid` (same arguments) and
     where its bands end along x and y, without building it (:func:`banded_cell_count`)."""
     xbands, ybands = rebound_bands(radius, eta, y_release, cells_per_diameter, gap_cells,
-                                   x_gap_cells_per_radius)
+                                   x_gap_cells_per_radius, with_wall_band)
     return (banded_cell_count(0.0, x_extent, xbands, ratio),
             banded_cell_count(0.0, y_extent, ybands, ratio))
 

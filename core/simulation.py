@@ -48,6 +48,7 @@ from core.body import BodyState, ContactEvent, RigidDisc
 from core.boundaries import Boundaries
 from core.contact import SpringContact
 from core.diagnostics import derived_results
+from core.film import FilmCorrection
 from core.fluid import FluidSolver, FluidState
 from core.fused import all_finite
 from core.grid import Grid
@@ -173,7 +174,7 @@ class Simulation:
                     min_onset_speed=1e-3 * math.sqrt(max(fl.gravity, 1e-30) * b.radius))
             sim.body = RigidDisc(radius=b.radius, density=b.density, rho_f=fl.density,
                                  gravity=fl.gravity, motion=b.motion, dofs=tuple(b.dofs),
-                                 contact=contact)
+                                 contact=contact, film=_film_of(scene, mu))
             sim.body_state = BodyState(t=0.0, x=b.x, y=b.y, theta=0.0, u=b.velocity[0],
                                        v=b.velocity[1], omega=b.angular_velocity)
             sim.frozen = bool(getattr(b, "frozen_position", False))
@@ -553,6 +554,11 @@ class Simulation:
             b = self.body
             res["events"] = [asdict(e) for e in b.events]
             res["F_h"] = [float(f) for f in self.F_h]
+            if b.film is not None:  # the correction's parameters, where it acts
+                res["film"] = {"spacing": b.film.spacing,
+                               "activation_gap": b.film.activation_gap,
+                               "activation_cells": b.film.activation_cells,
+                               "damping_at_cutoff": b.film.coefficient(0.0)}
             if b.motion == "free":
                 res.update(derived_results(self.series_arrays(), b.events, radius=b.radius,
                                            rho_p=b.density, rho_f=self.rho_f, mu=self.mu,
@@ -623,6 +629,19 @@ class Simulation:
             self.body.events[:] = events
         if self.ibm is not None:
             self.ibm.restore_boxes(boxes)
+
+
+def _film_of(scene, mu: float) -> FilmCorrection | None:
+    """The scene's sub-grid film correction (None without a [lubrication] table)."""
+    lub = scene.lubrication
+    if lub is None:
+        return None
+    from core.scene import film_spacing
+
+    b, c = scene.body, scene.contact
+    return FilmCorrection(mu=mu, radius=b.radius, eta=c.eta,
+                          spacing=film_spacing(scene.grid, scene.domain, b, c),
+                          activation_cells=lub.activation_cells)
 
 
 def _plain(x: Any) -> Any:

@@ -29,38 +29,47 @@ FILE...`` checks files; ``python -m core.scene --reference`` prints the generate
 reference.
 """
 
-from core.scene.gridding import build_grid, coarsen_hint, format_bytes, grid_shape, wall_spacing
+from core.scene.gridding import (
+                                 build_grid,
+                                 coarsen_hint,
+                                 film_spacing,
+                                 format_bytes,
+                                 grid_shape,
+                                 wall_spacing,
+)
 from core.scene.model import Scene, resolved_viscosity
 from core.scene.parse import load_scene, parse_scene
 from core.scene.schema import (
-    BYTES_PER_CELL,
-    DOF_NAMES,
-    GAP_CELLS_ADVISED,
-    MIN_GAP_CELLS,
-    NAME_PATTERN,
-    REQUIRED,
-    SIDE_KINDS,
-    SIDES,
-    TABLES,
-    TOP_KEYS,
-    Body,
-    Contact,
-    Domain,
-    Fluid,
-    GridSpec,
-    Key,
-    Output,
-    Run,
-    SceneError,
-    Table,
+                                 BYTES_PER_CELL,
+                                 DOF_NAMES,
+                                 GAP_CELLS_ADVISED,
+                                 MIN_GAP_CELLS,
+                                 NAME_PATTERN,
+                                 REQUIRED,
+                                 SIDE_KINDS,
+                                 SIDES,
+                                 TABLES,
+                                 TOP_KEYS,
+                                 Body,
+                                 Contact,
+                                 Domain,
+                                 Fluid,
+                                 GridSpec,
+                                 Key,
+                                 Lubrication,
+                                 Output,
+                                 Run,
+                                 SceneError,
+                                 Table,
 )
 from core.scene.text import README_BEGIN, README_END, dump_toml, reference_markdown
 
 __all__ = [
     "BYTES_PER_CELL", "DOF_NAMES", "GAP_CELLS_ADVISED", "MIN_GAP_CELLS", "NAME_PATTERN",
     "REQUIRED", "SIDE_KINDS", "SIDES", "TABLES", "TOP_KEYS", "Body", "Contact", "Domain",
-    "Fluid", "GridSpec", "Key", "Output", "Run", "SceneError", "Table", "README_BEGIN",
-    "README_END", "dump_toml", "reference_markdown", "build_grid", "coarsen_hint",
-    "format_bytes", "grid_shape", "wall_spacing", "Scene", "resolved_viscosity",
+    "Fluid", "GridSpec", "Key", "Lubrication", "Output", "Run", "SceneError", "Table",
+    "README_BEGIN", "README_END", "dump_toml", "reference_markdown", "build_grid",
+    "coarsen_hint", "format_bytes", "grid_shape", "wall_spacing", "film_spacing", "Scene",
+    "resolved_viscosity",
     "load_scene", "parse_scene",
 ]

@@ -38,7 +38,8 @@ def axis_counts(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact
                 _banded_count(dom.y_min, dom.y_max, grid.y_bands, grid.ratio))
     (nx, px), (ny, py) = g.rebound_cell_counts(
         body.radius, contact.eta, dom.width, dom.height, body.y - dom.y_min,
-        grid.cells_per_diameter, grid.gap_cells, grid.x_gap_cells_per_radius, grid.ratio)
+        grid.cells_per_diameter, grid.gap_cells, grid.x_gap_cells_per_radius, grid.ratio,
+        grid.has_wall_band)
     return (nx, px + dom.x_min), (ny, py + dom.y_min)
 
 
@@ -57,7 +58,25 @@ def wall_spacing(grid: GridSpec, dom: Domain, body: Body, contact: Contact | Non
         return dom.height / grid.ny
     if grid.kind == "banded":
         return grid.y_bands[0][2]
-    return contact.eta * body.radius / grid.gap_cells
+    h_body = 2.0 * body.radius / grid.cells_per_diameter
+    if not grid.has_wall_band:
+        return h_body
+    return g.wall_band(body.radius, contact.eta, grid.gap_cells, h_body)[1]
+
+
+def film_spacing(grid: GridSpec, dom: Domain, body: Body, contact: Contact) -> float:
+    """The cell side ``Delta`` at the gap below the body that a film correction
+    (``core/film.py``) counts cells of: the larger of the wall-normal cell at the wall and
+    the cell along x at the body's centre (the calibration's cells are square there)."""
+    if grid.kind == "uniform":
+        return max(dom.width / grid.nx, dom.height / grid.ny)
+    if grid.kind == "banded":
+        return max(grid.x_bands[0][2], grid.y_bands[0][2])
+    h_body = 2.0 * body.radius / grid.cells_per_diameter
+    if not grid.has_wall_band:
+        return h_body
+    h_neck = min(body.radius / grid.x_gap_cells_per_radius, h_body)
+    return max(wall_spacing(grid, dom, body, contact), h_neck)
 
 
 def build_grid(scene: Scene) -> g.Grid:
@@ -72,7 +91,7 @@ def build_grid(scene: Scene) -> g.Grid:
     b, c = scene.body, scene.contact
     g0 = g.rebound_grid(b.radius, c.eta, d.width, d.height, b.y - d.y_min,
                         gs.cells_per_diameter, gs.gap_cells, gs.x_gap_cells_per_radius,
-                        gs.ratio, bc_x, bc_y)
+                        gs.ratio, bc_x, bc_y, gs.has_wall_band)
     if d.x_min == 0.0 and d.y_min == 0.0:
         return g0
     return g.Grid(g.Axis(g0.x.faces + d.x_min, *bc_x), g.Axis(g0.y.faces + d.y_min, *bc_y))

@@ -26,6 +26,7 @@ from core.scene.schema import (
     Domain,
     Fluid,
     GridSpec,
+    Lubrication,
     Output,
     Run,
     SceneError,
@@ -46,6 +47,7 @@ class Scene:
     contact: Contact | None
     run: Run
     output: Output
+    lubrication: Lubrication | None = None
     warnings: tuple[str, ...] = field(default=(), compare=False)
     source: str | None = field(default=None, compare=False)
 

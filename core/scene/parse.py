@@ -229,6 +229,7 @@ def parse_scene(data: Mapping[str, Any], source: str | None = None) -> Scene:
     return Scene(name=top["name"], description=top["description"], domain=objs["domain"],
                  grid=objs["grid"], fluid=objs["fluid"], body=objs["body"],
                  contact=objs["contact"], run=objs["run"], output=objs["output"],
+                 lubrication=objs["lubrication"],
                  warnings=tuple(warn), source=source)
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from core.scene.gridding import axis_counts, coarsen_hint, format_bytes, wall_spacing
+from core.scene.gridding import axis_counts, coarsen_hint, film_spacing, format_bytes, wall_spacing
 from core.scene.model import symmetry_sides, viscosity_from_stokes
 from core.scene.schema import (
     BYTES_PER_CELL,
@@ -25,6 +25,7 @@ from core.scene.schema import (
     Domain,
     Fluid,
     GridSpec,
+    Lubrication,
     Run,
     show_value,
 )
@@ -47,12 +48,15 @@ def check_scene(objs: dict[str, Any], contact_given: bool, err: list[str],
         _check_body(body, dom, err)
         if len(err) > n1:
             body = None
+    lub = objs.get("lubrication")
     if contact is not None:
         _check_contact(contact, body, dom, err, warn)
     if grid is not None and dom is not None and not (contact_given and contact is None):
-        _check_grid(grid, dom, body, contact, err, warn)
-    if grid is not None and grid.kind == "rebound" and contact_given:
+        _check_grid(grid, dom, body, contact, lub is not None, err, warn)
+    if grid is not None and grid.kind == "rebound" and contact_given and lub is None:
         _check_gap_cells(grid, err, warn)
+    if lub is not None:
+        _check_lubrication(lub, grid, dom, body, contact, err, warn)
     if objs["fluid"] is not None:
         _check_fluid(objs["fluid"], body, dom, err)
     if objs["run"] is not None:
@@ -145,8 +149,44 @@ def _check_contact(c: Contact, body: Body | None, dom: Domain | None,
                         f"eta R = {c.eta * body.radius:.6g} m)")
 
 
+def _check_lubrication(lub: Lubrication, grid: GridSpec | None, dom: Domain | None,
+                       body: Body | None, contact: Contact | None, err: list[str],
+                       warn: list[str]) -> None:
+    """The film correction needs the contact (its cut-off saturates it), a body moving
+    normal to the wall only, and an activation gap between eta R and R."""
+    if contact is None:
+        err.append("[lubrication]: needs a [contact] table (the correction saturates at the "
+                   "contact cut-off eta R, where the contact model takes over)")
+        return
+    if body is None or grid is None or dom is None:
+        return
+    if body.motion != "free" or tuple(body.dofs) != ("y",):
+        err.append(f"[lubrication]: corrects the normal force only; the body must move "
+                   f"freely along y alone (body motion = {show_value(body.motion)}, dofs = "
+                   f"{show_value(list(body.dofs))}): set [body] dofs = [\"y\"] or drop "
+                   "[lubrication]")
+        return
+    delta = film_spacing(grid, dom, body, contact)
+    gap_a = lub.activation_cells * delta
+    eta_r = contact.eta * body.radius
+    where = (f"the activation gap activation_cells x Delta = {lub.activation_cells:g} x "
+             f"{delta:.4g} m = {gap_a:.4g} m")
+    if gap_a <= eta_r:
+        err.append(f"[lubrication] activation_cells: {where} is not above the cut-off eta R = "
+                   f"{eta_r:.4g} m: the grid resolves the film there and the correction would "
+                   "never act; drop [lubrication], or coarsen the near-wall cells (e.g. [grid] "
+                   "wall_band = false)")
+    elif gap_a > body.radius:
+        err.append(f"[lubrication] activation_cells: {where} is above the radius R = "
+                   f"{body.radius:.4g} m: the grid is too coarse for a film correction; refine "
+                   f"the cells at the gap to at most R/activation_cells = "
+                   f"{body.radius / lub.activation_cells:.4g} m, or lower activation_cells")
+
+
 def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact | None,
-                err: list[str], warn: list[str]) -> None:
+                corrected: bool, err: list[str], warn: list[str]) -> None:
+    """``corrected``: a [lubrication] table corrects the film, so the cells across eta R
+    are not required."""
     if grid.kind == "banded":
         for ax, lo, hi in (("x", dom.x_min, dom.x_max), ("y", dom.y_min, dom.y_max)):
             bands = getattr(grid, f"{ax}_bands")
@@ -206,8 +246,8 @@ def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact
                    f"{n:_} cells (about {format_bytes(n * BYTES_PER_CELL)} at ~{BYTES_PER_CELL} "
                    f"bytes per cell); coarsen it ({coarsen_hint(grid.kind)}) or raise "
                    "max_cells if the machine has the memory")
-    if contact is None or body is None:
-        return
+    if contact is None or body is None or corrected:
+        return  # a film correction replaces the cells across eta R
     if grid.kind == "rebound":
         return  # gap_cells: see _check_gap_cells
     eta_r = contact.eta * body.radius

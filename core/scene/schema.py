@@ -93,6 +93,12 @@ class GridSpec:
     x_bands: tuple[tuple[float, float, float], ...] | None = None
     y_bands: tuple[tuple[float, float, float], ...] | None = None
     max_cells: int = 4_000_000
+    wall_band: bool | None = None  # rebound: None (absent) = true
+
+    @property
+    def has_wall_band(self) -> bool:
+        """A rebound grid resolves the film with its band across eta R unless told not to."""
+        return self.wall_band is not False
 
 
 @dataclass(frozen=True)
@@ -153,6 +159,12 @@ class Run:
     steady_tol: float = 1e-6
     max_steps: int = 10_000_000
     wall_time_limit: float | None = None
+
+
+@dataclass(frozen=True)
+class Lubrication:
+    model: str = "jeffrey-onishi"
+    activation_cells: float = 4.0
 
 
 @dataclass(frozen=True)
@@ -289,6 +301,11 @@ _GRID = Table("grid", GridSpec, True, "The MAC grid. `kind` selects which other 
         doc="uniform bands along x: the first starts at x_min, bands increase and stay "
             "inside the domain; end > start, 0 < h <= end - start", unit="m"),
     Key("y_bands", "bands", when=_K_BAND, doc="uniform bands along y, as x_bands", unit="m"),
+    Key("wall_band", _B, None, when=_K_REB,
+        doc="the uniform band of gap_cells cells across eta R at the wall and the fine x band "
+            "over the neck (absent = true); false: the body band reaches the wall (near-wall "
+            "cells of the body's size), for a scene whose [lubrication] corrects the film "
+            "(gap_cells and x_gap_cells_per_radius are then not used)"),
     Key("max_cells", _I, 4_000_000, lo=4,
         doc=f"refuse a grid with more cells (about {BYTES_PER_CELL} bytes per cell), "
             "before anything is allocated"),
@@ -365,6 +382,19 @@ _RUN = Table("run", Run, True, "Time stepping and stopping.", (
          None),
 ))
 
+_LUBRICATION = Table(
+    "lubrication", Lubrication, False,
+    "Optional: the sub-grid film correction (core/film.py): below the activation gap, the "
+    "part of Jeffrey & Onishi's normal force the grid does not resolve, saturated at the "
+    "contact cut-off eta R. Absent = no correction. Normal motion only (body dofs = [\"y\"]).",
+    (Key("model", _S, "jeffrey-onishi", choices=("jeffrey-onishi",),
+         doc="the exact Stokes resistance of a cylinder moving toward a wall (Jeffrey & "
+             "Onishi 1981; the seed's eq. Flub is its leading term)"),
+     Key("activation_cells", _F, 4.0, lo=0.5, hi=64.0,
+         doc="the correction acts below this many near-wall cells of gap; the activation gap "
+             "must lie between eta R and R"),
+     ))
+
 _OUTPUT = Table("output", Output, False, "What the run writes. Absent = all defaults.", (
     Key("series_every", _I, 1, lo=1, doc="write a time-series row every N steps"),
     Key("fields_every", _I, 0, lo=0, doc="write the fields every N steps (0 = never)"),
@@ -376,7 +406,8 @@ _OUTPUT = Table("output", Output, False, "What the run writes. Absent = all defa
 ))
 
 TABLES: dict[str, Table] = {t.name: t for t in
-                            (_DOMAIN, _GRID, _FLUID, _BODY, _CONTACT, _RUN, _OUTPUT)}
+                            (_DOMAIN, _GRID, _FLUID, _BODY, _CONTACT, _LUBRICATION, _RUN,
+                             _OUTPUT)}
 TOP_KEYS: tuple[Key, ...] = (
     Key("name", _S, doc="scene name (letters, digits, '.', '_', '-'; at most 100; used in "
         "file names)"),

@@ -60,7 +60,8 @@ potential-flow added mass (``theory/added_mass.py``: ``C`` from 1 far away to ``
 contact), ``e_AM``, and reports ``max_dev_e_added_mass_rigid`` and the share of the deficit
 below ``e_RB`` that the added mass accounts for. T-REB-5 re-runs the worst ``|e - e_RB|``
 point on the grid study's three grids (the sweep's in the middle) and with the time step
-halved and quartered; the criterion ``e_rb_deviation_not_numerical`` asks that the worst
+halved and quartered (the CFL target, the body's CFL and the steps per contact together);
+the criterion ``e_rb_deviation_not_numerical`` asks that the worst
 deviation exceed the 0.05 tolerance by more than twice that point's numerical uncertainty
 (grid GCI plus time-step Richardson estimate): when it passes, the deviation is the solver
 disagreeing with ``e_RB``, not numerics.
@@ -476,7 +477,9 @@ def _dev_rb(e: float, St: float, st_c: float) -> float:
 def _numerics_at_worst(ctx, p, wr, worst, s, rho):
     """T-REB-5: is the worst |e - e_RB| a numerical artefact? The same point on the grid
     study's three grids (the sweep's resolution in the middle) and, on the sweep's grid, with
-    the time step halved and quartered (CFL target and steps per contact), viscosity fixed."""
+    the time step halved and quartered (the CFL target, the body's CFL - the limit of its
+    displacement per step in local cells, active near the wall - and the steps per
+    contact), viscosity fixed."""
     gs = RS.GRID_STUDY[p["grid_tier"]]
     spec = {"base": p["base"], "overrides": {"contact.eta": wr.eta, "contact.alpha": wr.alpha},
             "target_stokes": wr.target_st, "levels": gs["levels"]}
@@ -484,6 +487,7 @@ def _numerics_at_worst(ctx, p, wr, worst, s, rho):
     mid = g.scenes[1]
     factors = (2, 4)
     dt_scenes = [mid.with_overrides(**{"run.cfl": mid.run.cfl / k,
+                                       "run.body_cfl": mid.run.body_cfl / k,
                                        "contact.steps_per_contact":
                                            mid.contact.steps_per_contact * k})
                  for k in factors]
@@ -493,7 +497,7 @@ def _numerics_at_worst(ctx, p, wr, worst, s, rho):
     def row(label, sc, r, inf):
         St = RS.as_float(r.get("St"))
         return [label, sc.grid.cells_per_diameter, sc.grid.gap_cells, sc.run.cfl,
-                sc.contact.steps_per_contact, RS.as_float(r.get("steps")), St,
+                sc.run.body_cfl, sc.contact.steps_per_contact, RS.as_float(r.get("steps")), St,
                 RS.as_float(r.get("Vc_over_Vt")), RS.as_float(r.get("e")),
                 _dev_rb(RS.as_float(r.get("e")), St, s.model),
                 RS.as_float(inf.get("cpu_time_s"))]
@@ -513,16 +517,18 @@ def _numerics_at_worst(ctx, p, wr, worst, s, rho):
             u, how = RS.level_uncertainty(vals[q], h, level)
             unc[(label, q)] = (u, how)
             rows.append([f"{label}: uncertainty of {q} at the sweep's level ({how})", "", "",
-                         "", "", "", "", u if q == "Vc_over_Vt" else "",
+                         "", "", "", "", "", u if q == "Vc_over_Vt" else "",
                          u if q == "e" else "", "", ""])
     ctx.table("T-REB-5", f"The worst |e - e_RB| point (eta = {wr.eta:g}, alpha = {wr.alpha:g}, "
               f"target St {wr.target_st:g}) re-run on three grids (refinement ratio 2, the "
               "sweep's resolution in the middle) and with the time step halved and quartered "
-              "on the sweep's grid (viscosity fixed); uncertainties are absolute, at the "
+              "on the sweep's grid (CFL, body CFL and steps per contact; viscosity fixed); "
+              "uncertainties are absolute, at the "
               "sweep's level: GCI_23 of the grid levels (Celik et al. 2008), Fs |phi - "
               "phi_ext| of the coarsest dt with the finer two's Richardson value (Fs = 1.25), "
               "or the levels' spread when they do not converge monotonically",
-              ["run", "cells per D", "gap cells", "CFL", "steps per contact", "steps", "St",
+              ["run", "cells per D", "gap cells", "CFL", "body CFL", "steps per contact",
+               "steps", "St",
                "V_c/V_t", "e", "e - e_RB", "CPU time (s)"], rows)
     u_e = unc[("grid", "e")][0] + unc[("dt", "e")][0]
     same = abs(g.values["e"][1] - wr.e)

@@ -27,6 +27,8 @@ CORE_MAY_IMPORT = {
     "theory.validation": ("core.contact",),
     # the CLI's printout shows V_c/V_t next to the seed's closed form (not the solver)
     "theory.seed": ("core.__main__",),
+    # the sub-grid film correction adds Jeffrey & Onishi's force the grid does not resolve
+    "theory.lubrication": ("core.film",),
 }
 # core module -> the theory modules allowed to import it, and why: the ODE's spring is the
 # solver's contact model

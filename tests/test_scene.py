@@ -71,6 +71,9 @@ def _bases() -> dict[str, dict]:
     the ``bases`` fixture; the parametrization and one strategy call this)."""
     out = {n: _load(n).to_dict() for n in PRESET_BASES}
     out["free-box"] = parse_scene(FREE_BOX).to_dict()
+    # the film correction's keys (absent from every preset): the quick scene with them
+    out["lubricated"] = _load("seed-rebound-quick").with_overrides(**{
+        "grid.wall_band": False, "lubrication": {"activation_cells": 4.0}}).to_dict()
     return out
 
 
@@ -286,7 +289,8 @@ def test_hash_changes_with_every_value(bases, name, path, changed):
 def test_every_changeable_key_is_covered_by_the_hash_test():
     covered = {path for _, path, _ in _valid_nudges()}
     every = {(t.name, k.name) for t in TABLES.values() for k in t.keys}
-    single_choice = {("body", "shape"), ("contact", "model"), ("contact", "wall")}
+    single_choice = {("body", "shape"), ("contact", "model"), ("contact", "wall"),
+                     ("lubrication", "model")}
     assert every - covered - single_choice == {("grid", "kind")}  # kind: see with_overrides
     assert {("name",), ("description",)} <= covered
 
@@ -963,3 +967,53 @@ def test_the_sweep_spec_parser_words_its_messages_like_the_scene_parser(bases):
     with pytest.raises(SweepSpecError) as info:
         parse_spec([1, 2])
     assert info.value.errors == ["spec: expected a table, got array [1, 2]"]
+
+
+# --- [lubrication]: the sub-grid film correction ------------------------------------------------
+
+def _lubricated(quick_scene, **over):
+    return quick_scene.with_overrides(**{"grid.wall_band": False,
+                                         "lubrication": {"activation_cells": 4.0}, **over})
+
+
+def test_a_lubrication_table_on_a_coarse_grid_is_accepted_with_its_warning(quick_scene):
+    s = _lubricated(quick_scene)
+    assert s.lubrication.activation_cells == 4.0 and s.grid.wall_band is False
+    assert any("[lubrication]: experimental" in w for w in s.warnings)
+    from core.scene import film_spacing, grid_shape
+
+    assert film_spacing(s.grid, s.domain, s.body, s.contact) == pytest.approx(2e-3 / 15)
+    assert grid_shape(s)[1] < grid_shape(quick_scene)[1]  # no band across eta R
+
+
+def test_scenes_without_the_new_keys_keep_their_hash(quick_scene):
+    """wall_band and [lubrication] are absent from a scene that does not give them, so
+    every existing scene (and every cached run) keeps its identity."""
+    d = quick_scene.to_dict()
+    assert "wall_band" not in d["grid"] and "lubrication" not in d
+
+
+@pytest.mark.parametrize("over, words", [
+    ({"lubrication": {"activation_cells": 4.0}, "grid.wall_band": None,
+      "grid.gap_cells": 40, "grid.x_gap_cells_per_radius": 2000.0},
+     ["not above the cut-off", "the correction would never act"]),
+    ({"lubrication": {"activation_cells": 10.0}, "grid.wall_band": False},
+     ["above the radius", "R/activation_cells"]),
+    ({"lubrication": {"activation_cells": 4.0}, "grid.wall_band": False,
+      "body.motion": "prescribed", "body.velocity": [0.0, -0.1], "run.stop": "t_end"},
+     ["normal force only", 'dofs = ["y"]']),
+])
+def test_a_correction_that_cannot_act_or_cannot_apply_is_refused(quick_scene, over, words):
+    with pytest.raises(SceneError) as exc:
+        quick_scene.with_overrides(**over)
+    assert all(w in str(exc.value) for w in words), str(exc.value)
+
+
+def test_a_lubrication_table_needs_the_contact(quick_scene):
+    d = quick_scene.to_dict()
+    d.pop("contact")
+    d["grid"] = {"kind": "uniform", "nx": 20, "ny": 40}
+    d["run"]["stop"] = "t_end"
+    d["lubrication"] = {"activation_cells": 4.0}
+    with pytest.raises(SceneError, match=r"\[lubrication\]: needs a \[contact\] table"):
+        parse_scene(d)

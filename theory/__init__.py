@@ -31,6 +31,8 @@ What ``core`` imports from here, and why (the solver needs these numbers itself;
 - ``theory.seed`` in ``core.__main__`` only (inside ``results_text``): the command line
   prints the measured ``V_c/V_t`` next to the seed's ``1 - St_c/St`` for the reader; the
   solver itself never uses it.
+- ``theory.lubrication`` in ``core.film``: a scene's ``[lubrication]`` correction adds the
+  part of Jeffrey & Onishi's force the grid does not resolve (experimental, issue 17).
 
 The other direction: ``theory.ode`` imports ``core.contact``'s ``hertz_time`` and
 ``spring_stiffness`` (the solver's stiffness rule, which the ODE shares so that its spring

@@ -181,6 +181,12 @@ def _check_lubrication(lub: Lubrication, grid: GridSpec | None, dom: Domain | No
                    f"{body.radius:.4g} m: the grid is too coarse for a film correction; refine "
                    f"the cells at the gap to at most R/activation_cells = "
                    f"{body.radius / lub.activation_cells:.4g} m, or lower activation_cells")
+    else:
+        warn.append("[lubrication]: experimental, not verified on a moving body: its "
+                    "calibration (the grid's resolved share of the film force, measured on "
+                    "the frozen-gap problem) holds for a body at rest, but the moving body's "
+                    "resolved force also depends on the time step (run.body_cfl), so a "
+                    "corrected rebound may over-damp (scenes/README.md, issue 17)")
 
 
 def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact | None,

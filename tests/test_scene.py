@@ -812,13 +812,9 @@ def band_lists(draw):
     return bands if bands and bands[0][0] == 0.0 else [[0.0, 0.5, 0.01]]
 
 
-@settings(max_examples=80, deadline=None)
-@given(band_lists(), band_lists(), st.floats(1.01, 1.5))
-def test_closed_form_cell_count_equals_the_built_banded_grid(bases, xb, yb, ratio):
-    d = copy.deepcopy(bases["free-box"])
-    d["domain"].update(x_max=1.0, y_max=1.0)
-    d["body"].update(radius=0.05, x=0.5, y=0.5)
-    d["grid"] = {"kind": "banded", "x_bands": xb, "y_bands": yb, "ratio": ratio}
+def _assert_built_shape_is_closed_form(d: dict) -> None:
+    """A scene either parses, and then the built grid has the closed-form shape, or is
+    refused for a grid reason only."""
     try:
         s = parse_scene(d)
     except SceneError as e:
@@ -826,6 +822,16 @@ def test_closed_form_cell_count_equals_the_built_banded_grid(bases, xb, yb, rati
         assert all(any(w in ln for w in ok) for ln in e.errors), e.errors
         return
     assert build_grid(s).shape == grid_shape(s)
+
+
+@settings(max_examples=80, deadline=None)
+@given(band_lists(), band_lists(), st.floats(1.01, 1.5))
+def test_closed_form_cell_count_equals_the_built_banded_grid(bases, xb, yb, ratio):
+    d = copy.deepcopy(bases["free-box"])
+    d["domain"].update(x_max=1.0, y_max=1.0)
+    d["body"].update(radius=0.05, x=0.5, y=0.5)
+    d["grid"] = {"kind": "banded", "x_bands": xb, "y_bands": yb, "ratio": ratio}
+    _assert_built_shape_is_closed_form(d)
 
 
 @st.composite
@@ -854,13 +860,7 @@ def rebound_scenes(draw):
 def test_closed_form_cell_count_equals_the_built_rebound_grid(d):
     """grid_shape (core.grid.rebound_cell_counts, nothing built) is the shape build_grid
     builds, for rebound grids anywhere in the domain."""
-    try:
-        s = parse_scene(d)
-    except SceneError as e:
-        ok = ("beyond", "at least 2 are needed", "cannot close")
-        assert all(any(w in ln for w in ok) for ln in e.errors), e.errors
-        return
-    assert build_grid(s).shape == grid_shape(s)
+    _assert_built_shape_is_closed_form(d)
 
 
 def test_bands_that_overshoot_the_domain_are_refused(bases):

@@ -47,6 +47,7 @@ from core import atomic
 from core.body import BodyState, ContactEvent, RigidDisc
 from core.boundaries import Boundaries
 from core.contact import SpringContact
+from core.coupling import converged_step
 from core.diagnostics import derived_results
 from core.film import FilmCorrection
 from core.fluid import FluidSolver, FluidState
@@ -98,6 +99,10 @@ class RunSettings:
     steady_tol: float = 1e-6
     max_steps: int = 10_000_000
     wall_time_limit: float | None = None
+    # "single": one pass a step (the predictor uses the previous pressure); "converged":
+    # the step's pressure converged (core.coupling), to coupling_rtol
+    pressure_coupling: str = "single"
+    coupling_rtol: float = 1e-4
     series_every: int = 1
     checkpoint_every: int = 0
     fields_every: int = 0
@@ -160,6 +165,8 @@ class Simulation:
             t_end=r.t_end, cfl=r.cfl, body_cfl=r.body_cfl, dt_max=r.dt_max, dt=r.dt,
             stop=r.stop, after_rebound=r.after_rebound, steady_tol=r.steady_tol,
             max_steps=r.max_steps, wall_time_limit=r.wall_time_limit,
+            pressure_coupling=r.pressure_coupling,
+            coupling_rtol=r.coupling_rtol if r.coupling_rtol is not None else 1e-4,
             series_every=o.series_every, checkpoint_every=o.checkpoint_every,
             fields_every=o.fields_every, snapshot_times=tuple(o.snapshot_times), vtk=o.vtk)
         sim = cls(grid=grid, fluid=fs, state=FluidState.zeros(grid), settings=settings,
@@ -296,7 +303,11 @@ class Simulation:
                 box["F"] = self.ibm.force(u, v, pred.x, pred.y, pred.u, pred.v, pred.omega,
                                           dt_, c=c)
 
-            self.fluid.step(s, dt, hook)
+            if self.settings.pressure_coupling == "converged":
+                self._count_coupling(converged_step(self.fluid, s, dt, hook,
+                                                    self.settings.coupling_rtol))
+            else:
+                self.fluid.step(s, dt, hook)
             S_new = self.ibm.internal_momentum(s.u, s.v, pred.x, pred.y)
             F = box["F"] + (S_new - self.S_int) / dt
             self.S_int = S_new
@@ -308,6 +319,18 @@ class Simulation:
         self.dt_prev = dt
         self._check(dt)
         return dt
+
+    def _count_coupling(self, info: dict) -> None:
+        """The converged coupling's work, in the run's timings: fluid steps per step (mean
+        and largest) and the steps whose pressure did not reach coupling_rtol."""
+        T = self.fluid.timings
+        if T is None:
+            return
+        x = T.extra
+        x["coupling_steps"] = x.get("coupling_steps", 0) + 1
+        x["coupling_products"] = x.get("coupling_products", 0) + info["products"]
+        x["coupling_products_max"] = max(x.get("coupling_products_max", 0), info["products"])
+        x["coupling_unconverged"] = x.get("coupling_unconverged", 0) + (not info["converged"])
 
     def _check(self, dt: float) -> None:
         s = self.state

@@ -314,6 +314,13 @@ def _check_run(run: Run, body: Body | None, has_contact: bool, err: list[str],
         err.append(f"[run] dt = {run.dt!r}: larger than t_end = {run.t_end!r}")
     elif run.dt is not None and run.stop != "steady":
         _warn_forced_dt_steps(run, warn)
+    if run.pressure_coupling == "converged":
+        if body is None:
+            err.append('[run] pressure_coupling = "converged": needs a [body] (it converges '
+                       "the pressure that holds an immersed body's surface); remove the key")
+        if run.stop == "steady":
+            err.append('[run] pressure_coupling = "converged": not with stop = "steady" (the '
+                       "steady solve converges the whole state already); remove the key")
 
 
 def _warn_forced_dt_steps(run: Run, warn: list[str]) -> None:

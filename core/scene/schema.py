@@ -159,6 +159,8 @@ class Run:
     steady_tol: float = 1e-6
     max_steps: int = 10_000_000
     wall_time_limit: float | None = None
+    pressure_coupling: str = "single"
+    coupling_rtol: float | None = None  # only with pressure_coupling = "converged"
 
 
 @dataclass(frozen=True)
@@ -380,6 +382,14 @@ _RUN = Table("run", Run, True, "Time stepping and stopping.", (
     Key("max_steps", _I, 10_000_000, lo=1, doc="refuse to take more steps than this"),
     _pos("wall_time_limit", "stop the run after this wall-clock time (none if absent)", "s",
          None),
+    Key("pressure_coupling", _S, "single", choices=("single", "converged"),
+        doc='"single": one pass a step, the predictor using the previous pressure; '
+            '"converged": the step\'s pressure iterated to its fixed point by GMRES '
+            "(core/coupling.py), which removes the moving body's lag of several steps in the "
+            "film, at one fluid step per iteration (for coarse grids)"),
+    Key("coupling_rtol", _F, 1e-4, lo=0.0, hi=0.1, lo_open=True,
+        when=("pressure_coupling", ("converged",)),
+        doc="relative residual at which the step's pressure counts as converged"),
 ))
 
 _LUBRICATION = Table(

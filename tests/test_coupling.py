@@ -21,14 +21,17 @@ from theory.lubrication import jeffrey_onishi
 R, V, GAP = 1e-3, 1e-3, 0.2
 
 
-def _approach(quick_scene, coupling: str, body_cfl: float) -> Simulation:
-    s = quick_scene.with_overrides(**{
+def _approach_scene(quick_scene, coupling: str, body_cfl: float):
+    return quick_scene.with_overrides(**{
         "grid.wall_band": False, "grid.cells_per_diameter": 15.0, "fluid.model": "stokes",
         "body.motion": "prescribed", "body.velocity": [0.0, -V], "fluid.target_stokes": None,
         "fluid.viscosity": 0.017, "body.y": 2.0 * R, "domain.x_max": 8 * R,
         "domain.y_max": 12 * R, "run.body_cfl": body_cfl, "run.stop": "t_end",
         "run.t_end": (1.0 - GAP) * R / V, "run.pressure_coupling": coupling})
-    sim = Simulation.from_scene(s)
+
+
+def _approach(quick_scene, coupling: str, body_cfl: float) -> Simulation:
+    sim = Simulation.from_scene(_approach_scene(quick_scene, coupling, body_cfl))
     sim.run(progress=False)
     return sim
 
@@ -118,3 +121,20 @@ def test_converged_coupling_is_refused_without_a_body_or_in_a_steady_solve():
     msg = _refusal(steady, **{"body": None, "run.stop": "t_end",
                               "run.pressure_coupling": "converged"})
     assert 'pressure_coupling = "converged"' in msg and "needs a [body]" in msg
+
+
+def test_a_converged_run_restarts_bit_for_bit(quick_scene, series_diff, tmp_path):
+    """Nothing but the state is carried between converged steps (GMRES starts from the
+    previous pressure), so a run resumed from its checkpoint takes the same steps."""
+    whole = _approach(quick_scene, "converged", 0.25)
+    n = whole.state.step // 2
+    whole_scene = _approach_scene(quick_scene, "converged", 0.25)
+    first = Simulation.from_scene(whole_scene.with_overrides(**{
+        "run.max_steps": n, "output.checkpoint_every": n}))
+    first.run(out_dir=tmp_path, progress=False)
+    resumed = Simulation.from_scene(_approach_scene(quick_scene, "converged", 0.25))
+    resumed.load_checkpoint(tmp_path / "checkpoint.npz")
+    resumed.run(progress=False)
+    assert whole_scene.run.pressure_coupling == "converged"
+    assert resumed.state.step == whole.state.step
+    assert series_diff(whole.series_arrays(), resumed.series_arrays()) == {}

@@ -185,8 +185,10 @@ def _check_lubrication(lub: Lubrication, grid: GridSpec | None, dom: Domain | No
         warn.append("[lubrication]: experimental, not verified on a moving body: its "
                     "calibration (the grid's resolved share of the film force, measured on "
                     "the frozen-gap problem) holds for a body at rest, but the moving body's "
-                    "resolved force also depends on the time step (run.body_cfl), so a "
-                    "corrected rebound may over-damp (scenes/README.md, issue 17)")
+                    "resolved force depends on the time step (run.body_cfl) with one "
+                    "pressure pass a step, and differs from the frozen share even with "
+                    "[run] pressure_coupling = \"converged\", so a corrected rebound may "
+                    "over-damp (scenes/README.md, issue 17)")
 
 
 def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact | None,

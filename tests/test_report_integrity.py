@@ -231,7 +231,7 @@ def test_timing_names():
                "n_runs_cached", "load_average_start", "jo_best_error_per_second",
                "tgv_order_per_time_cfl", "tgv_order_per_cpu_time", "tgv_speedup_cfl_at_finest",
                "rebound_cpu_exponent_cells", "wall_dns_level1_s", "cpu_e_RB_s",
-               "jo_best_wall_s_d1p5"]
+               "jo_best_wall_s_d1p5", "cost_wall_mean", "cost_wall_max"]
     physics = ["e", "t_c", "t_c_dns_fine", "rel_error_contact_time", "steps_level1",
                "onset_time_error_over_tau", "max_abs_diff_time_vs_zeta_integration",
                "added_mass_share_at_max_st", "rebound_steps_exponent_gap_cells", "runs_n",

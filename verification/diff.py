@@ -75,7 +75,7 @@ class ReportDiff:
 # physics (t_c, the contact time) and does not count.
 _TIMING_NAME = re.compile(
     r"(^|_)(cpu|ms|speedup|seconds?|per_time|load_average|cached|ran)(_|$)"
-    r"|(^|_)wall_(time|s|sum)(_|$)|^wall_.*_s$|^share_",
+    r"|(^|_)wall_(time|s|sum|mean|max)(_|$)|^wall_.*_s$|^share_",
     re.IGNORECASE)
 
 

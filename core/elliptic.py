@@ -316,7 +316,9 @@ class PyamgSolver(EllipticSolver):
         area = self.area.ravel()
         self._area = area
         A = sp.diags(area) @ self.matrix()
-        self._sign = -1.0 if self.a == 0.0 else 1.0  # Poisson: -Omega L is SPD
+        # a I - c L is SPD when a > 0 (c >= 0) or a = 0, c > 0; a = 0, c < 0 (the pressure
+        # Poisson problem, c = -1) is negative definite: CG needs it negated
+        self._sign = -1.0 if self.a == 0.0 and self.c < 0.0 else 1.0
         self._A = (self._sign * A).tocsr()
         self._A = 0.5 * (self._A + self._A.T)
         # the default strength threshold (0) stagnates or breaks CG on the seed grid, whose

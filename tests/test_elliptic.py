@@ -167,8 +167,10 @@ def test_fd_agrees_with_splu_and_pyamg_within_forward_bound(sys_):
     assert err <= forward_bound(A, G, x_sl, [x_fd, x_sl], b)
     am = PyamgSolver(*ops, a, c, tol=1e-12)
     x_am = am.solve(b)
-    err_am = np.max(np.abs(x_fd - x_am)) / np.max(np.abs(x_am))
-    assert err_am <= forward_bound(A, G, x_am, [x_fd, x_am], b)
+    # a failed CG (e.g. run on a negative definite system) would make both sides inf below
+    assert am.converged and np.max(np.abs(x_am)) > 0.0
+    err_am = np.max(np.abs(x_fd - x_am)) / np.max(np.abs(x_true))
+    assert err_am <= forward_bound(A, G, x_true, [x_fd, x_am], b)
     # and all three agree with x_true within the same kind of bound
     assert np.max(np.abs(x_fd - x_true)) / np.max(np.abs(x_true)) <= forward_bound(
         A, G, x_true, [x_fd], b)

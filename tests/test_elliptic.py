@@ -165,15 +165,25 @@ def test_fd_agrees_with_splu_and_pyamg_within_forward_bound(sys_):
     x_sl = SpluSolver(*ops, a, c).solve(b)
     err = np.max(np.abs(x_fd - x_sl)) / np.max(np.abs(x_sl))
     assert err <= forward_bound(A, G, x_sl, [x_fd, x_sl], b)
-    am = PyamgSolver(*ops, a, c, tol=1e-12)
-    x_am = am.solve(b)
-    # a failed CG (e.g. run on a negative definite system) would make both sides inf below
-    assert am.converged and np.max(np.abs(x_am)) > 0.0
-    err_am = np.max(np.abs(x_fd - x_am)) / np.max(np.abs(x_true))
-    assert err_am <= forward_bound(A, G, x_true, [x_fd, x_am], b)
-    # and all three agree with x_true within the same kind of bound
+    # FD agrees with x_true within the same kind of bound
     assert np.max(np.abs(x_fd - x_true)) / np.max(np.abs(x_true)) <= forward_bound(
         A, G, x_true, [x_fd], b)
+    if fd.singular:
+        # pyamg's CG stagnates or drifts on the singular (pure Neumann / periodic) pressure
+        # problems, as on the seed grid (benchmarks/test_bench_elliptic.py): measured
+        # residuals up to 3 |b| here, which the a-posteriori bound would still "cover".
+        # It is a baseline for the nonsingular ones only.
+        return
+    am = PyamgSolver(*ops, a, c, tol=1e-12)
+    x_am = am.solve(b)
+    # CG must have solved something: an aborted one (e.g. run on a negative definite
+    # system) returns zero, which the a-posteriori bound below still covers. On these
+    # random, strongly anisotropic grids AMG may stop short of 1e-12 in 500 iterations,
+    # which the bound accounts for.
+    r_am = np.max(np.abs(A @ x_am.ravel() - b.ravel())) / np.max(np.abs(b))
+    assert r_am <= 1e-2
+    err_am = np.max(np.abs(x_fd - x_am)) / np.max(np.abs(x_true))
+    assert err_am <= forward_bound(A, G, x_true, [x_fd, x_am], b)
 
 
 def test_fd_matches_splu_on_seed_grid_within_forward_bound():

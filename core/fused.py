@@ -146,15 +146,25 @@ def _divergence_scaled(u, v, rdxc, rdyc, scale, out):
 
 @njit(cache=True)
 def _project(u, v, p, phi, div, dt, thnu, rdxf, rdyf, bu, bv, bp):
+    # row views and inner loops from 0: with an inner index whose sign numba cannot prove
+    # (a range from bu[2]) every access carries the negative-index wraparound and the loop
+    # does not vectorize (2-3x slower, measured)
+    j0, n = bu[2], bu[3] - bu[2]
     for i in range(bu[0], bu[1]):
-        for j in range(bu[2], bu[3]):
-            u[i, j] -= dt * ((phi[i, j] - phi[i - 1, j]) * rdxf[i])
+        ur, pr, pm, s = u[i, j0:j0 + n], phi[i, j0:j0 + n], phi[i - 1, j0:j0 + n], rdxf[i]
+        for j in range(n):
+            ur[j] -= dt * ((pr[j] - pm[j]) * s)
+    j0, n = bv[2], bv[3] - bv[2]
     for i in range(bv[0], bv[1]):
-        for j in range(bv[2], bv[3]):
-            v[i, j] -= dt * ((phi[i, j] - phi[i, j - 1]) * rdyf[j])
+        vr, pr, pm, r = (v[i, j0:j0 + n], phi[i, j0:j0 + n], phi[i, j0 - 1:j0 - 1 + n],
+                         rdyf[j0:j0 + n])
+        for j in range(n):
+            vr[j] -= dt * ((pr[j] - pm[j]) * r[j])
+    j0, n = bp[2], bp[3] - bp[2]
     for i in range(bp[0], bp[1]):
-        for j in range(bp[2], bp[3]):
-            p[i, j] += phi[i, j] - thnu * div[i, j]
+        qr, pr, dr = p[i, j0:j0 + n], phi[i, j0:j0 + n], div[i, j0:j0 + n]
+        for j in range(n):
+            qr[j] += pr[j] - thnu * dr[j]
 
 
 @njit(cache=True)

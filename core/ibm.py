@@ -45,6 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from core import banded
 from core.boundaries import Boundaries
 from core.grid import Grid
 
@@ -485,10 +486,11 @@ class _BoxSolver:
       added diagonal is non-negative.
 
     Ordered with the shorter box dimension inside, it is a band matrix of half-bandwidth
-    ``min(nbx, nby)``, factorized by LAPACK's banded Cholesky (``dpbtrf``): no pivoting, and
-    half the work of the banded LU of ``M`` or less (partial pivoting doubles its upper
-    bandwidth; measured 0.63 ms against 1.07 ms at 2 296 unknowns, half-bandwidth 41, and
-    3.3 ms against 5.7 ms at 7 672 unknowns, half-bandwidth 56).
+    ``min(nbx, nby)``, factorized by banded Cholesky (``core/banded.py``, LAPACK's
+    ``dpbtrf`` up to rounding; solved by LAPACK's ``dpbtrs``): no pivoting, and half the
+    work of the banded LU of ``M`` or less (partial pivoting doubles its upper bandwidth;
+    with LAPACK for both, measured 0.63 ms against 1.07 ms at 2 296 unknowns,
+    half-bandwidth 41, and 3.3 ms against 5.7 ms at 7 672 unknowns, half-bandwidth 56).
     ``reference_solve`` solves ``M e`` as written (sparse LU): the tests compare the two.
     The factorization is reused while ``phi`` and ``c`` are unchanged (steady solves).
     """
@@ -581,16 +583,17 @@ class _BoxSolver:
         return min(self.shape[1] if self.inner_y else self.shape[0], n - 1)
 
     def _factor(self, ab):
-        from scipy.linalg.lapack import dpbtrf
-
+        """``ab`` (LAPACK's upper band array, Fortran-ordered) factorized in place by
+        :func:`core.banded.factor` (LAPACK's ``dpbtrf`` up to rounding, 2-3x faster at
+        these bandwidths); the factor is ``ab`` itself, ready for ``dpbtrs``."""
         t0 = time.process_time()
-        chol, info = dpbtrf(ab, lower=0, overwrite_ab=1)
+        info = banded.factor(ab.T)
         self.solve_time += time.process_time() - t0
         if info != 0:
             raise np.linalg.LinAlgError(f"implicit forcing matrix is not positive definite "
-                                        f"(dpbtrf info={info})")
+                                        f"(leading minor {info})")
         self.n_factorizations += 1
-        return chol
+        return ab
 
     def _system_and_band(self, phi: np.ndarray, c: float):
         """(band, solid, cx, cy, rf): ``_box_band_system``, into buffers kept by the box (a
@@ -629,14 +632,22 @@ class _BoxSolver:
         _box_forcing(x, float(c), lx, dx_, ux, ly, dy_, uy, self.inner_y, e, dtf)
         return e, dtf
 
-    def solve_numpy(self, phi: np.ndarray, c: float, diff: np.ndarray):
-        """The numpy reference of :meth:`solve` (no factorization kept)."""
+    def solve_numpy(self, phi: np.ndarray, c: float, diff: np.ndarray,
+                    factorization: str = "lapack"):
+        """The numpy reference of :meth:`solve` (no factorization kept): with
+        ``factorization = "lapack"`` the band factorized by LAPACK's ``dpbtrf`` (equal to
+        :meth:`solve` up to rounding); with ``"banded"`` by :func:`core.banded.factor`, as
+        :meth:`solve` does (then bitwise equal: the test of the fused kernels)."""
         from scipy.linalg.lapack import dpbtrf, dpbtrs
 
         solid, diag, cx, cy, rf = self._system(phi, c)
-        chol, info = dpbtrf(self._band_numpy(diag, cx, cy, solid), lower=0, overwrite_ab=1)
+        ab = self._band_numpy(diag, cx, cy, solid)
+        if factorization == "banded":
+            chol, info = ab, banded.factor(ab.T)
+        else:
+            chol, info = dpbtrf(ab, lower=0, overwrite_ab=1)
         if info != 0:
-            raise np.linalg.LinAlgError(f"dpbtrf info={info}")
+            raise np.linalg.LinAlgError(f"banded Cholesky info={info}")
         rhs = rf * diff
         if solid.any():  # the eliminated solid unknowns' couplings, moved to the right
             rs = np.where(solid, diff, 0.0)

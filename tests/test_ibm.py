@@ -198,9 +198,13 @@ def test_box_solver_equals_dense_solve(shape):
             assert np.allclose(e.ravel(), e_ref, rtol=1e-10, atol=1e-12 * np.abs(e_ref).max())
             assert np.allclose(dtf.ravel(), H @ e_ref, rtol=1e-9,
                                atol=1e-11 * np.abs(H @ e_ref).max())
-            # the fused kernels against their numpy reference: bitwise
-            e_np, dtf_np = bs.solve_numpy(phi, c, r)
+            # the fused kernels against their numpy reference: bitwise, with the same
+            # factorization; with LAPACK's, to its rounding
+            e_np, dtf_np = bs.solve_numpy(phi, c, r, factorization="banded")
             assert np.array_equal(e, e_np) and np.array_equal(dtf, dtf_np)
+            e_la, dtf_la = bs.solve_numpy(phi, c, r)
+            assert np.max(np.abs(e - e_la)) <= 1e-13 * np.abs(e_la).max()
+            assert np.max(np.abs(dtf - dtf_la)) <= 1e-12 * np.abs(dtf_la).max()
             e_sp, dtf_sp = bs.reference_solve(phi, c, r)
             assert np.max(np.abs(e - e_sp)) <= 1e-11 * np.abs(e_sp).max()
             assert np.max(np.abs(dtf - dtf_sp)) <= 1e-10 * np.abs(dtf_sp).max()

@@ -205,8 +205,9 @@ def _box_rhs(rf, diff, solid, cx, cy, any_solid, inner_y, b):
 
 
 @njit(cache=True)
-def _box_forcing(x, c, lx, dx, ux, ly, dy, uy, inner_y, e, dtf):
-    """``e`` from the band-ordered solution and ``dt f = e - c K e`` (``apply_K``)."""
+def _box_forcing(x, c, lx, dx, ux, ly, dy, uy, inner_y, e, dtf, q):
+    """``e`` from the band-ordered solution, ``dt f = e - c K e`` (``apply_K``) and the
+    corrected velocity ``q += e`` (``q``: the box's view of the padded field)."""
     nbx, nby = e.shape
     for i in range(nbx):
         for j in range(nby):
@@ -223,6 +224,33 @@ def _box_forcing(x, c, lx, dx, ux, ly, dy, uy, inner_y, e, dtf):
             if j < nby - 1:
                 Ke += uy[j] * e[i, j + 1]
             dtf[i, j] = e[i, j] - c * Ke
+            q[i, j] += e[i, j]
+
+
+@njit(cache=True)
+def _target_minus(q, t0, t1, pos, centre, along_i, out):
+    """``out = target - q`` for the rigid-body target ``t0 + t1 (pos - centre)`` (``pos``
+    the node positions along axis 0 if ``along_i``, else along axis 1): u's target is
+    ``U - omega (y - yc)`` (``t1 = -omega``), v's ``V + omega (x - xc)``."""
+    ni, nj = q.shape
+    for i in range(ni):
+        for j in range(nj):
+            out[i, j] = (t0 + t1 * ((pos[i] if along_i else pos[j]) - centre)) - q[i, j]
+
+
+@njit(cache=True)
+def _moments(a, b, dV, pos, centre, along_i):
+    """``(sum a b dV, sum (pos - centre) a b dV)`` in one pass (``b`` may be None: 1);
+    ``pos`` along axis 0 if ``along_i``, else along axis 1."""
+    ni, nj = a.shape
+    s0 = 0.0
+    s1 = 0.0
+    for i in range(ni):
+        for j in range(nj):
+            t = a[i, j] * dV[i, j] if b is None else a[i, j] * b[i, j] * dV[i, j]
+            s0 += t
+            s1 += ((pos[i] if along_i else pos[j]) - centre) * t
+    return s0, s1
 
 
 @dataclass
@@ -237,6 +265,7 @@ class Fractions:
     phi_v: np.ndarray
     xc: float
     yc: float
+    dV: tuple[np.ndarray, np.ndarray] | None = None  # the control volumes (set by _views)
 
 
 class DiscIBM:
@@ -269,6 +298,7 @@ class DiscIBM:
         # elliptic work, reported apart from its bookkeeping)
         self.box_solve_time = 0.0
         self._widths = ((grid.x.faces, grid.x.widths), (grid.y.faces, grid.y.widths))
+        self._h_max = max(float(grid.x.widths.max()), float(grid.y.widths.max()))
 
     # --- geometry --------------------------------------------------------------------------
     @staticmethod
@@ -310,11 +340,12 @@ class DiscIBM:
                su[1].start + fr.ju.stop]
         vb = v[vo + fr.iv.start:vo + fr.iv.stop, sv[1].start + fr.jv.start:
                sv[1].start + fr.jv.stop]
-        dVu = np.outer(self._u_x[1][fr.iu] - self._u_x[0][fr.iu],
-                       self._u_y[1][fr.ju] - self._u_y[0][fr.ju])
-        dVv = np.outer(self._v_x[1][fr.iv] - self._v_x[0][fr.iv],
-                       self._v_y[1][fr.jv] - self._v_y[0][fr.jv])
-        return ub, vb, dVu, dVv
+        if fr.dV is None:  # once per position (the fractions are cached with it)
+            fr.dV = (np.outer(self._u_x[1][fr.iu] - self._u_x[0][fr.iu],
+                              self._u_y[1][fr.ju] - self._u_y[0][fr.ju]),
+                     np.outer(self._v_x[1][fr.iv] - self._v_x[0][fr.iv],
+                              self._v_y[1][fr.jv] - self._v_y[0][fr.jv]))
+        return ub, vb, *fr.dV
 
     def solid_volume(self, xc: float, yc: float) -> float:
         """Discrete solid area seen by the v unknowns (tends to pi R^2 / factor)."""
@@ -344,9 +375,11 @@ class DiscIBM:
         return _BoxSolver(ib, jb, tx, ty, bounds, weights=w)
 
     def _implicit_component(self, comp: str, q: np.ndarray, xc: float, yc: float,
-                            target, c: float, reach: float):
-        """Correct the unknowns of ``q`` (u or v, padded) in place; return ``dt f`` on the
-        box with the box's node positions and volumes."""
+                            target: tuple[float, float], c: float, reach: float):
+        """Correct the unknowns of ``q`` (u or v, padded) in place toward the rigid-body
+        ``target = (t0, t1)``, ``t0 + t1 (y - yc)`` for u, ``t0 + t1 (x - xc)`` for v;
+        return the box's ``(sum dt f dV, sum arm dt f dV)``, the arm ``y - yc`` for u and
+        ``x - xc`` for v (the torque's)."""
         bs = self._box_solvers.get(comp)
         (x0, x1), (y0, y1) = (self._u_x, self._u_y) if comp == "u" else (self._v_x, self._v_y)
         # the region the correction must cover, clipped to the unknowns' extent
@@ -374,15 +407,19 @@ class DiscIBM:
         s = self.su if comp == "u" else self.sv
         qb = q[s[0].start + ib.start:s[0].start + ib.stop,
                s[1].start + jb.start:s[1].start + jb.stop]
-        pos = (self._u_pos if comp == "u" else self._v_pos)
-        X, Y = pos[0][ib, None], pos[1][None, jb]
-        tgt = np.broadcast_to(target(X, Y), qb.shape)
+        pos = self._u_pos if comp == "u" else self._v_pos
+        # u's target varies along y (axis 1), v's along x (axis 0); so does the torque's arm
+        along_i = comp == "v"
+        p_arm = pos[0][ib] if along_i else pos[1][jb]
+        centre = xc if along_i else yc
+        t0, t1 = target
+        diff = bs.scratch("diff")
+        _target_minus(qb, float(t0), float(t1), p_arm, float(centre), along_i, diff)
         t_before = bs.solve_time
-        e, dtf = bs.solve(phi, c, tgt - qb)
+        _, dtf = bs.solve(phi, c, diff, q=qb)
         self.box_solve_time += bs.solve_time - t_before
-        qb += e
         self.last_box_size += qb.size
-        return dtf, X, Y, bs.dV
+        return _moments(dtf, None, bs.dV, p_arm, float(centre), along_i)
 
     def box_extents(self) -> dict[str, tuple[int, int, int, int]]:
         """The persistent boxes' index ranges ``(i0, i1, j0, j1)`` per component: what a
@@ -407,7 +444,7 @@ class DiscIBM:
 
     def _force_implicit(self, u, v, xc, yc, U, V, omega, dt, c):
         (fx, wx), (fy, wy) = self._widths
-        h = max(float(wx.max()), float(wy.max()))
+        h = self._h_max
         reach = self.radius + max(self.margin * np.sqrt(c), 0.0)
         # at least a few cells beyond the surface, wherever the body is
         hx = self.min_margin_cells * float(np.max(wx[
@@ -416,14 +453,10 @@ class DiscIBM:
             self._range(fy[:-1], fy[1:], yc - reach, yc + reach)]))
         reach = max(reach, self.radius + max(hx, hy)) if h > 0 else reach
         self.last_box_size = 0
-        dfu, Xu, Yu, dVu = self._implicit_component(
-            "u", u, xc, yc, lambda X, Y: U - omega * (Y - yc), c, reach)
-        dfv, Xv, Yv, dVv = self._implicit_component(
-            "v", v, xc, yc, lambda X, Y: V + omega * (X - xc), c, reach)
+        fu, mu = self._implicit_component("u", u, xc, yc, (U, -omega), c, reach)
+        fv, mv = self._implicit_component("v", v, xc, yc, (V, omega), c, reach)
         s = -self.rho_f * self.factor / dt
-        Fx = s * np.sum(dfu * dVu)
-        Fy = s * np.sum(dfv * dVv)
-        T = s * (np.sum((Xv - xc) * dfv * dVv) - np.sum((Yu - yc) * dfu * dVu))
+        Fx, Fy, T = s * fu, s * fv, s * (mv - mu)
         if self.mirror:
             Fx, T = 0.0, 0.0
         return np.array([Fx, Fy, T])
@@ -459,13 +492,12 @@ class DiscIBM:
         """``rho_f sum(phi u dV)`` (x, y) and the angular momentum about the centre."""
         fr = self.fractions(xc, yc)
         ub, vb, dVu, dVv = self._views(fr, u, v)
-        xv = self._v_pos[0][fr.iv, None]
-        yu = self._u_pos[1][None, fr.ju]
         s = self.rho_f * self.factor
-        Px = s * np.sum(fr.phi_u * ub * dVu)
-        Py = s * np.sum(fr.phi_v * vb * dVv)
-        L = s * (np.sum((xv - xc) * fr.phi_v * vb * dVv)
-                 - np.sum((yu - yc) * fr.phi_u * ub * dVu))
+        if fr.phi_u.size == 0 or fr.phi_v.size == 0:  # the disc outside the unknowns
+            return np.zeros(3)
+        pu, lu = _moments(fr.phi_u, ub, dVu, self._u_pos[1][fr.ju], float(yc), False)
+        pv, lv = _moments(fr.phi_v, vb, dVv, self._v_pos[0][fr.iv], float(xc), True)
+        Px, Py, L = s * pu, s * pv, s * (lv - lu)
         if self.mirror:
             Px, L = 0.0, 0.0
         return np.array([Px, Py, L])
@@ -528,6 +560,7 @@ class _BoxSolver:
         self.n_factorizations = 0
         self.solve_time = 0.0  # CPU seconds in LAPACK's factorization and solve
         self._band = None
+        self._scratch: dict[str, np.ndarray] = {}
 
     def covers(self, need) -> bool:
         x0, x1, y0, y1 = self.box
@@ -610,9 +643,18 @@ class _BoxSolver:
                          solid, rf, cx, cy)
         return self._band, solid, cx, cy, rf
 
-    def solve(self, phi: np.ndarray, c: float, diff: np.ndarray):
-        """``(e, dt f)`` on the box: the fused kernels around LAPACK's banded Cholesky
-        (bitwise the same as :meth:`solve_numpy`, which the tests compare it to)."""
+    def scratch(self, name: str) -> np.ndarray:
+        """A buffer of the box's shape kept by the box (for a per-step intermediate)."""
+        buf = self._scratch.get(name)
+        if buf is None:
+            buf = self._scratch[name] = np.empty(self.shape)
+        return buf
+
+    def solve(self, phi: np.ndarray, c: float, diff: np.ndarray,
+              q: np.ndarray | None = None):
+        """``(e, dt f)`` on the box: the fused kernels around the banded Cholesky
+        (bitwise the same as :meth:`solve_numpy` with the same factorization, which the
+        tests compare it to); with ``q`` (the box's view of the field), ``q += e`` too."""
         from scipy.linalg.lapack import dpbtrs
 
         key = (c, phi.tobytes())
@@ -629,7 +671,8 @@ class _BoxSolver:
         self.solve_time += time.process_time() - t0
         e, dtf = np.empty(self.shape), np.empty(self.shape)
         (lx, dx_, ux), (ly, dy_, uy) = self.tx, self.ty
-        _box_forcing(x, float(c), lx, dx_, ux, ly, dy_, uy, self.inner_y, e, dtf)
+        _box_forcing(x, float(c), lx, dx_, ux, ly, dy_, uy, self.inner_y, e, dtf,
+                     self.scratch("q") if q is None else q)
         return e, dtf
 
     def solve_numpy(self, phi: np.ndarray, c: float, diff: np.ndarray,

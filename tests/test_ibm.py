@@ -262,6 +262,58 @@ def test_fully_solid_nodes_get_body_velocity(implicit, c):
     assert np.max(np.abs(vb[full_v] - tv[full_v])) <= 1e-13
 
 
+@pytest.mark.parametrize("seed,mirror", [(3, False), (4, False), (5, True)])
+def test_force_and_momentum_kernels_match_numpy(seed, mirror):
+    """The fused target, correction and moment kernels against the numpy expressions they
+    replace: the corrected field bitwise, the force, torque and internal momentum (sums in
+    another order) to rounding."""
+    g, B, u, v, xc, yc, _ = _random_case(seed, mirror)
+    U, V, om, dt, c = 0.3, -0.7, 0.0 if mirror else 0.4, 1e-3, 2e-3
+    ibm = DiscIBM(g, B, 0.8, 1.0, mirror=mirror)
+    u0, v0 = u.copy(), v.copy()
+    F = ibm.force(u, v, xc, yc, U, V, om, dt, c=c)
+    # the numpy path on the same boxes, from the same field
+    fr = ibm.fractions(xc, yc)
+    ref = {}
+    for comp, q, q_new in (("u", u0, u), ("v", v0, v)):
+        bs = ibm._box_solvers[comp]
+        i_d, j_d, phi_d = (fr.iu, fr.ju, fr.phi_u) if comp == "u" else (fr.iv, fr.jv, fr.phi_v)
+        phi = np.zeros(bs.shape)
+        phi[i_d.start - bs.ib.start:i_d.stop - bs.ib.start,
+            j_d.start - bs.jb.start:j_d.stop - bs.jb.start] = phi_d
+        sl = ibm.su if comp == "u" else ibm.sv
+        box = (slice(sl[0].start + bs.ib.start, sl[0].start + bs.ib.stop),
+               slice(sl[1].start + bs.jb.start, sl[1].start + bs.jb.stop))
+        pos = ibm._u_pos if comp == "u" else ibm._v_pos
+        X, Y = pos[0][bs.ib, None], pos[1][None, bs.jb]
+        tgt = np.broadcast_to(U - om * (Y - yc) if comp == "u" else V + om * (X - xc),
+                              bs.shape)
+        e, dtf = bs.solve_numpy(phi, c, tgt - q[box], factorization="banded")
+        assert np.array_equal(q_new[box], q[box] + e)  # the correction, bitwise
+        ref[comp] = (dtf, X, Y, bs.dV)
+    (dfu, Xu, Yu, dVu), (dfv, Xv, Yv, dVv) = ref["u"], ref["v"]
+    s = -ibm.factor / dt
+    F_ref = np.array([s * np.sum(dfu * dVu), s * np.sum(dfv * dVv),
+                      s * (np.sum((Xv - xc) * dfv * dVv) - np.sum((Yu - yc) * dfu * dVu))])
+    if mirror:
+        F_ref[[0, 2]] = 0.0
+    scale = abs(s) * (np.abs(dfu * dVu).sum() + np.abs(dfv * dVv).sum()) * 4.0
+    assert np.all(np.abs(F - F_ref) <= 1e-13 * scale)
+    # the internal momentum: rho_f sum(phi u dV) and its moment
+    P = ibm.internal_momentum(u, v, xc, yc)
+    ub, vb, dVu, dVv = ibm._views(fr, u, v)
+    yu, xv = ibm._u_pos[1][None, fr.ju], ibm._v_pos[0][fr.iv, None]
+    k = ibm.factor
+    P_ref = np.array([k * np.sum(fr.phi_u * ub * dVu), k * np.sum(fr.phi_v * vb * dVv),
+                      k * (np.sum((xv - xc) * fr.phi_v * vb * dVv)
+                           - np.sum((yu - yc) * fr.phi_u * ub * dVu))])
+    if mirror:
+        P_ref[[0, 2]] = 0.0
+    scale = k * (np.abs(ub * dVu).sum() + np.abs(vb * dVv).sum()) * 4.0
+    assert np.all(np.abs(P - P_ref) <= 1e-13 * scale)
+    assert abs(P[1]) > 1e-3 * scale  # a non-trivial momentum was compared
+
+
 # --------------------------------------------------------------------------- steady force
 
 def test_coarse_jeffrey_onishi_within_a_priori_bound():

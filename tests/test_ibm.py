@@ -291,7 +291,7 @@ def test_force_and_momentum_kernels_match_numpy(seed, mirror):
         e, dtf = bs.solve_numpy(phi, c, tgt - q[box], factorization="banded")
         assert np.array_equal(q_new[box], q[box] + e)  # the correction, bitwise
         ref[comp] = (dtf, X, Y, bs.dV)
-    (dfu, Xu, Yu, dVu), (dfv, Xv, Yv, dVv) = ref["u"], ref["v"]
+    (dfu, _, Yu, dVu), (dfv, Xv, _, dVv) = ref["u"], ref["v"]
     s = -ibm.factor / dt
     F_ref = np.array([s * np.sum(dfu * dVu), s * np.sum(dfv * dVv),
                       s * (np.sum((Xv - xc) * dfv * dVv) - np.sum((Yu - yc) * dfu * dVu))])

@@ -12,11 +12,20 @@ from hypothesis import strategies as st
 
 from theory import seed
 from theory.added_mass import (
+    coefficient_at,
     inviscid_vc_over_vt,
+    slope_at,
     wall_added_mass_coefficient,
     wall_added_mass_slope,
 )
-from theory.approach import FULL_TERMS, SEED_TERMS, ApproachTerms, Settling, approach
+from theory.approach import (
+    FULL_TERMS,
+    SEED_TERMS,
+    ApproachTerms,
+    Settling,
+    approach,
+    film_terms,
+)
 from theory.dimensionless import stokes_number
 
 
@@ -120,3 +129,67 @@ def test_at_low_stokes_the_added_mass_carries_the_body_further():
     without = approach(s, ApproachTerms(added_mass=False, **balanced))
     with_am = approach(s, ApproachTerms(added_mass=True, **balanced))
     assert with_am.vc_over_vt > without.vc_over_vt
+
+
+# --------------------------------------------------------------------------- film inertia
+
+def test_film_momentum_flux_near_contact_is_a_fifth_more_than_potential_flows():
+    """The parabolic film's u^2 force, (beta - 1) (1/2)|m_a'| u^2 extra, tends to
+    (1/5)(sqrt 2 pi/2) rho_f u^2 R (R/zeta)^(1/2) (the thin-gap integral of the module
+    docstring); the O(Re) film's slope is 6/5 of potential flow's, -(6/5) sqrt 2 h^(-1/2)."""
+    for h in (1e-10, 1e-12):  # the slope's next term is O(h^(1/2)) relative
+        C, dC, extra = film_terms(h, "convective")
+        assert (C, extra) == (coefficient_at(h), pytest.approx(0.2, rel=1e-15))
+        # force per rho_f u^2 R: (1/2) extra |dC| pi R^2 / R, over (R/zeta)^(1/2)
+        force = 0.5 * extra * abs(dC) * math.pi * math.sqrt(h)
+        assert force == pytest.approx(0.2 * math.sqrt(2.0) * math.pi / 2.0, rel=2e-4)
+        C_re, dC_re, extra_re = film_terms(h, "o-re")
+        assert extra_re == 0.0
+        assert math.sqrt(h) * dC_re == pytest.approx(-1.2 * math.sqrt(2.0), rel=2e-4)
+        assert C_re == pytest.approx(1.0 + 1.2 * (coefficient_at(h) - 1.0), rel=1e-14)
+    # far from the wall both vanish with m_a': C - 1 ~ (R/d)^2/2
+    assert film_terms(1e3, "o-re")[0] - 1.0 == pytest.approx(1.2 * 0.5e-6, rel=1e-2)
+    assert abs(film_terms(1e3, None)[1]) < 2e-9
+    assert film_terms(0.1, None) == (coefficient_at(0.1), slope_at(0.1), 0.0)
+
+
+@pytest.mark.parametrize("ratio", [2.0, 8.0, 80.0, 8000.0])
+def test_without_viscous_forces_the_film_forms_have_closed_forms(ratio):
+    """wall = None, balanced drag, from far away: the O(Re) film conserves the energy with
+    the mass 1 + (6/5)(C - 1); the convective form gives u ~ (m + m_a)^(-beta/2); both go to
+    potential flow's as rho_f/rho_p -> 0."""
+    s = settling(ratio=ratio, gap=1e4 * 1e-3)
+    C = coefficient_at(0.01)
+    terms = dict(drag="balanced", wall=None, added_mass=True)
+    o_re = approach(s, ApproachTerms(film="o-re", **terms)).vc_over_vt
+    conv = approach(s, ApproachTerms(film="convective", **terms)).vc_over_vt
+    plain = approach(s, ApproachTerms(**terms)).vc_over_vt
+    assert o_re == pytest.approx(math.sqrt((ratio + 1.0) / (ratio + 1.0 + 1.2 * (C - 1.0))),
+                                 rel=1e-6)
+    assert conv == pytest.approx(((ratio + 1.0) / (ratio + C)) ** 0.6, rel=1e-6)
+    assert o_re < plain and conv < plain  # the film's extra inertia brakes
+    if ratio == 8000.0:
+        assert plain - min(o_re, conv) < 3e-5
+
+
+def test_the_film_inertia_lowers_the_full_models_contact_speed_by_its_share():
+    s = settling()
+    full = approach(s, FULL_TERMS).vc_over_vt
+    film = approach(s, ApproachTerms(film="convective")).vc_over_vt
+    assert FULL_TERMS.film is None  # off by default: the committed variants are unchanged
+    assert 0.002 < full - film < 0.02
+
+
+def test_film_inertia_without_the_added_mass_is_refused():
+    with pytest.raises(ValueError, match="film = 'o-re' corrects the wall's added mass"):
+        ApproachTerms(added_mass=False, film="o-re")
+    with pytest.raises(ValueError, match="must be one of"):
+        ApproachTerms(film="tuck")
+
+
+def test_the_excess_blend_adds_the_walls_stokes_increment_to_the_far_drag():
+    """At St ~ 40 the wall's Stokes resistance exceeds the confined far field's from a few
+    radii on: added to the far drag it brakes more than the larger of the two."""
+    s = settling()
+    assert approach(s, ApproachTerms(blend="excess")).vc_over_vt < \
+        approach(s, FULL_TERMS).vc_over_vt - 0.02

@@ -34,13 +34,51 @@ speed toward the wall, ``zeta`` the gap, ``d zeta/dt = -u``:
   contact) with its ``(1/2) m_a' u^2`` term (Lagrange's equation for a mass that depends on
   the position: the kinetic energy of body and fluid changes only by the work of the other
   forces). ``added_mass = False`` keeps ``C = 1``, the seed's ``m*``.
-* Left out: the history (Basset-type) force and the film's own inertia; the DNS says which
-  of them, if any, is missing (``density-ratio`` case).
+  ``blend = "excess"`` adds to the far drag only what the wall's Stokes resistance exceeds
+  the confined far field's own (``F_far + max(F_wall - mu u lambda_Faxen, 0)``, the
+  channel's Faxen coefficient of :mod:`theory.drag`): the wall's increment without the
+  double count, as if Oseen's screening did not act.
+* ``film``: the squeeze film's inertia beyond potential flow (derived here; no source with
+  this form was found). In the gap ``h(x) = zeta + x^2/2R`` the flux is ``q = u x``
+  (``dh/dt = -u``) and the depth-integrated momentum is, exactly for a profile that
+  vanishes on both walls, ``rho (d_t q + d_x int u^2 dy) = -h d_x p + [mu d_y u]``. Plug
+  flow (potential flow's, ``int u^2 = q^2/h``) gives ``-d_x p = rho (u' x/h + 2 zeta u^2
+  x/h^3)``, whose force ``int p dx`` has a ``zeta``-dependent part ``-m_a,loc(zeta) u'``
+  with ``m_a,loc = const - 2 sqrt 2 pi rho_f R^(3/2) zeta^(1/2)`` and ``(sqrt 2 pi/2)
+  rho_f u^2 R (R/zeta)^(1/2)``: exactly the contact limit of potential flow's
+  ``m_a u'`` and ``-(1/2) m_a' u^2`` (``C ~ C_contact - 2 sqrt(2 zeta/R)``). The viscous
+  film's parabolic profile ``u = 6 (q/h) y/h (1 - y/h)`` carries ``int u^2 = (6/5) q^2/h``,
+  ``beta = 6/5`` times the plug's:
+
+  - ``"convective"`` (the averaged-inertia method of squeeze-film theory): only the
+    momentum flux changes (``d_t q`` is the same for any profile), the ``u^2`` force is
+    ``beta`` times potential flow's: ``+(beta - 1) (1/2) m_a' u^2`` on the right-hand
+    side, ``(beta - 1)(sqrt 2 pi/2) rho_f u^2 R (R/zeta)^(1/2)`` against the approach as
+    ``zeta -> 0``;
+  - ``"o-re"``: the regular perturbation to first order in the film Reynolds number
+    ``rho_f u zeta/mu`` (the inertia of the parabolic profile, averaged with the
+    profile's own weight ``6 y(h - y)/h^3``, the solvability condition of the O(Re)
+    profile): ``-d_x p_1 = rho [(6/5) q_t/h + (3/5) q u/h^2 + (81/35) q q_x/h^2 -
+    (54/35) h_x q^2/h^3]``, which for this film is ``beta = 6/5`` times the plug's in
+    both the local acceleration and the ``u^2`` force (the force integrals, with ``x =
+    sqrt(2 R zeta) s``, are ``int s^2/(1 + s^2)^3 ds = pi/16`` and its kin): the film
+    behaves as ``beta`` times potential flow's wall added mass, so this form scales the
+    wall's part ``C - 1`` by ``beta`` (``1 + beta (C - 1)`` and its slope), which keeps
+    the Lagrangian structure (without viscous forces ``(1/2)(m + m_a) u^2`` is conserved
+    with that mass).
+
+  Both are the film's limit ``rho_f u zeta/mu << 1`` applied at every gap (where the film
+  is inertial the profile is plug-like and ``beta -> 1``): upper estimates of the film's
+  share; both vanish with ``rho_f`` and far from the wall with ``m_a'``.
+* Left out: the history (Basset-type) force, which opposes the deceleration (it would raise
+  ``V_c``, not lower it; every DNS run reaches its plateau before the wall).
 
 Limits (``tests/test_theory_approach.py``): ``drag = "balanced"``, ``added_mass = False``,
 ``wall = "leading"`` is the seed's model, ``1 - (St_c/St)(1 - sqrt(eta R/zeta_0))`` from a
 release gap ``zeta_0`` (``1 - St_c/St`` far away); ``wall = None`` with the added mass
-conserves ``(1/2)(m + m_a) u^2`` (:func:`theory.added_mass.inviscid_vc_over_vt`).
+conserves ``(1/2)(m + m_a) u^2`` (:func:`theory.added_mass.inviscid_vc_over_vt`), with
+``film = "o-re"`` the same with ``C`` replaced by ``1 + beta (C - 1)``, and with ``film =
+"convective"`` ``u`` goes as ``(m + m_a)^(-beta/2)``.
 
 Everything is in SI units; the integration is in time (``scipy.integrate.solve_ivp``,
 LSODA: the film makes the end stiff) until the gap reaches the cut-off ``eta R``.
@@ -55,17 +93,19 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from theory.added_mass import coefficient_at, slope_at
-from theory.drag import drag_force
+from theory.drag import drag_force, faxen_lambda
 from theory.lubrication import FORCES, LUBRICATION_FORMS
 from theory.validation import check_choice
 
 DRAG_MODES = ("explicit", "balanced")
-BLENDS = ("max", "sum")
+BLENDS = ("max", "sum", "excess")
+FILM_FORMS = ("convective", "o-re")
+FILM_BETA = 6.0 / 5.0  # momentum flux of the parabolic film profile over the plug flow's
 KAPPA_BRACKET = (0.02, 50.0)  # far-drag scales searched for the run's V_t
 _RTOL = 1e-9
 
-__all__ = ["DRAG_MODES", "BLENDS", "Settling", "ApproachTerms", "SEED_TERMS", "FULL_TERMS",
-           "Approach", "approach"]
+__all__ = ["DRAG_MODES", "BLENDS", "FILM_FORMS", "FILM_BETA", "film_terms", "Settling",
+           "ApproachTerms", "SEED_TERMS", "FULL_TERMS", "Approach", "approach"]
 
 
 @dataclass(frozen=True)
@@ -108,12 +148,19 @@ class ApproachTerms:
     wall: str | None = "jeffrey-onishi"
     added_mass: bool = True
     blend: str = "max"
+    film: str | None = None  # the squeeze film's inertia beyond potential flow (docstring)
 
     def __post_init__(self) -> None:
         check_choice("drag", self.drag, DRAG_MODES)
         if self.wall is not None:
             check_choice("wall", self.wall, LUBRICATION_FORMS)
         check_choice("blend", self.blend, BLENDS)
+        if self.film is not None:
+            check_choice("film", self.film, FILM_FORMS)
+            if not self.added_mass:
+                raise ValueError(f"ApproachTerms.film = {self.film!r} corrects the wall's "
+                                 "added mass, which added_mass = False leaves out: set "
+                                 "added_mass = True or film = None")
 
     @property
     def label(self) -> str:
@@ -121,6 +168,9 @@ class ApproachTerms:
                  {"jeffrey-onishi": "Jeffrey & Onishi", "leading": "leading-order film",
                   None: "no wall resistance"}[self.wall],
                  "wall added mass" if self.added_mass else "C_M = 1"]
+        if self.film is not None:
+            parts.append({"convective": "film momentum flux 6/5",
+                          "o-re": "film inertia 6/5 (O(Re) film)"}[self.film])
         return ", ".join(parts)
 
 
@@ -141,6 +191,27 @@ class Approach:
     stopped: bool
 
 
+def film_terms(h: float, film: str | None) -> tuple[float, float, float]:
+    """The wall's added-mass coefficient at ``h = zeta/R``, its slope ``dC/dh`` and the
+    extra share of the ``(1/2) m_a' u^2`` force, with the film's inertia ``film``: ``None``
+    potential flow (``C``, ``C'``, 0); ``"convective"`` the film's momentum flux (``C``,
+    ``C'``, ``beta - 1``); ``"o-re"`` the O(Re) film, whose wall part of the added mass is
+    ``beta`` times potential flow's (``1 + beta (C - 1)``, ``beta C'``, 0)."""
+    C, dC = coefficient_at(h), slope_at(h)
+    if film == "o-re":
+        return 1.0 + FILM_BETA * (C - 1.0), FILM_BETA * dC, 0.0
+    return C, dC, (FILM_BETA - 1.0 if film == "convective" else 0.0)
+
+
+def _blend(blend: str, f_far: float, f_wall: float, f_stokes_far: float) -> float:
+    """The viscous resistance from the far drag and the wall's (module docstring)."""
+    if blend == "max":
+        return max(f_far, f_wall)
+    if blend == "sum":
+        return f_far + f_wall
+    return f_far + max(f_wall - f_stokes_far, 0.0)  # "excess"
+
+
 def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
     R = s.radius
     m = s.rho_p * math.pi * R * R
@@ -149,6 +220,9 @@ def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
     f_wall = FORCES[terms.wall][0] if terms.wall is not None else None
     explicit = terms.drag == "explicit"
     cut = s.eta * R
+    # the confined far field's own Stokes resistance (0 unbounded): what the wall adds to
+    # it is the excess of F_wall over it
+    lam_far = faxen_lambda(R / s.half_width) if math.isfinite(s.half_width) else 0.0
 
     def rhs(t, y):
         zeta, u = y
@@ -156,12 +230,12 @@ def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
         f_visc = s.mu * u * f_wall(h) if f_wall is not None else 0.0
         if explicit:
             f_far = kappa * drag_force(max(u, 0.0), R, s.rho_f, s.mu, s.half_width)
-            drive = weight - (max(f_far, f_visc) if terms.blend == "max" else f_far + f_visc)
+            drive = weight - _blend(terms.blend, f_far, f_visc, s.mu * u * lam_far)
         else:
             drive = -f_visc
         if terms.added_mass:
-            C, dC = coefficient_at(h), slope_at(h)
-            drive += 0.5 * m_f * dC / R * u * u
+            C, dC, extra = film_terms(h, terms.film)
+            drive += 0.5 * (1.0 + extra) * m_f * dC / R * u * u
         else:
             C = 1.0
         return [-u, drive / (m + m_f * C)]

@@ -38,8 +38,11 @@ speed toward the wall, ``zeta`` the gap, ``d zeta/dt = -u``:
   the confined far field's own (``F_far + max(F_wall - mu u lambda_Faxen, 0)``, the
   channel's Faxen coefficient of :mod:`theory.drag`): the wall's increment without the
   double count, as if Oseen's screening did not act.
-* ``film``: the squeeze film's inertia beyond potential flow (derived here; no source with
-  this form was found). In the gap ``h(x) = zeta + x^2/2R`` the flux is ``q = u x``
+* ``film``: the squeeze film's inertia beyond potential flow, derived here for the
+  cylinder (no source with this form was found; the parallel-plate analogues are the
+  first-order-inertia squeeze films of Kuzma, Appl. Sci. Res. 18, 1967, and Jones &
+  Wilson, J. Lubr. Technol. 97, 1975, on where the expansion fails; cited from reference
+  lists, not read). In the gap ``h(x) = zeta + x^2/2R`` the flux is ``q = u x``
   (``dh/dt = -u``) and the depth-integrated momentum is, exactly for a profile that
   vanishes on both walls, ``rho (d_t q + d_x int u^2 dy) = -h d_x p + [mu d_y u]``. Plug
   flow (potential flow's, ``int u^2 = q^2/h``) gives ``-d_x p = rho (u' x/h + 2 zeta u^2

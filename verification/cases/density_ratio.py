@@ -24,7 +24,13 @@ References.
   DNS): Jeffrey & Onishi's exact wall resistance, the wall's added mass with its
   ``(1/2) m_a' u^2`` term, the apparent weight and the far drag scaled to the run's own V_t,
   released from rest at the scene's height; each term switched on in turn (T-DR-2), and
-  ``e`` from it times the seed's contact part with the measured ``t_c``.
+  ``e`` from it times the seed's contact part with the measured ``t_c``. ``full+film``
+  adds the squeeze film's own inertia (the parabolic profile's O(Re_film) inertia, 6/5 of
+  potential flow's wall added mass, derived in ``theory.approach``): a reported variant.
+  It closes little of the gap (full tier v0.4.0: largest |error| 0.087 -> 0.083, 0.081 ->
+  0.075 at rho_p/rho_f = 8, eta = 0.01), because the DNS is already 2-4.5 % slower than
+  the model at a gap of R at rho_p/rho_f = 8, where no film exists yet; the criterion
+  stays on ``full``.
 
 Checks (issue 16's restatement of the rigid-contact criterion; ``rebound-st-sweep`` keeps
 ``max_dev_e_rb_rigid`` as a reported metric).
@@ -96,13 +102,17 @@ VARIANTS = {
     "+W": ApproachTerms(drag="explicit", wall="leading", added_mass=True),
     "full": FULL_TERMS,
     "full-AM": ApproachTerms(drag="explicit", wall="jeffrey-onishi", added_mass=False),
+    "full+film": ApproachTerms(film="o-re"),
 }
+FILM_VARIANT = "full+film"  # the full model with the film's inertia: reported, not the criterion
 VARIANT_TEXT = ("'seed' the seed's model from the release height (leading-order film, drag "
                 "= weight, C_M = 1); '+AM' with the wall's added mass and its (1/2) m_a' "
                 "u^2 term; '+W' the apparent weight and the far drag explicit, from rest "
                 "(the drag scaled to the run's V_t); 'full' Jeffrey & Onishi's exact wall "
                 "resistance instead of the film's leading term: the unsteady model; "
-                "'full-AM' the full model with C_M = 1")
+                "'full-AM' the full model with C_M = 1; 'full+film' the full model with the "
+                "squeeze film's O(Re) inertia (the parabolic profile: 6/5 of the wall's "
+                "added mass, theory.approach)")
 
 
 @register("density-ratio",
@@ -313,6 +323,15 @@ def _criteria(ctx, good: list[dict[str, Any]], p: dict[str, Any],
              + ", ".join(f"{means[r]:+.4f} at rho_p/rho_f = {r:g}" for r in RATIOS))
 
     sel = [w for w in good if w["k"] >= MODEL_MIN]
+    film = max((abs(w[f"vc_{FILM_VARIANT}"] - w["run"].Vc_over_Vt) for w in sel),
+               default=math.nan)
+    ctx.metric("film_model_max_dev_vc", film)
+    if sel:
+        ctx.note(f"with the squeeze film's inertia ('{FILM_VARIANT}'), St >= {MODEL_MIN:g} "
+                 f"St_c: largest |V_c/V_t - DNS| = {film:.4f} ({film - MODEL_TOL:+.4f} "
+                 f"against the {MODEL_TOL:g} of model_max_dev_vc): the film's 6/5 is a "
+                 "fifth of potential flow's wall inertia where the film is thin, while the "
+                 "DNS is already slower than the model at a gap of R")
     worst = max(sel, key=lambda w: abs(w["model_err"]), default=None)
     dev_m = abs(worst["model_err"]) if worst else math.nan
     if p["model_criterion"]:

@@ -23,12 +23,16 @@ registers, is charged one pass: the bound is what a perfectly fused part would n
 =====================  =========================================================================
 part                   arrays (R: read, W: written)
 =====================  =========================================================================
-``explicit``           R u, v, p, N_u^(n-1), N_v^(n-1), du, dv; W N_u, N_v, rhs_u, rhs_v, u, v
+``explicit``           R u, v, p, N_u^(n-1), N_v^(n-1); W N_u, N_v, rhs_u, rhs_v (the exact
+                       viscous solves add du to u themselves); with the factorized ones also
+                       R du, dv and W u, v
 ``elliptic``           the six products, plus per solve the tridiagonal sweeps: R and W the
-                       mode coefficients, R the factor ``1/d'``; with ``[run] viscous_solve =
-                       "factorized"`` (``core/factorized.py``) a viscous solve has no product:
-                       R the right-hand side, R and W the x sweep's result, R and W the
-                       solution (its factors are one line each: nothing)
+                       mode coefficients, R the factor ``1/d'``; the two viscous solves' last
+                       products R u and v (they add du to them: BLAS's ``beta = 1``); with
+                       ``[run] viscous_solve = "factorized"`` (``core/factorized.py``) a
+                       viscous solve has no product: R the right-hand side, R and W the x
+                       sweep's result, R and W the solution (its factors are one line each:
+                       nothing)
 ``projection_other``   R u, v, p, phi, D u*/dt; W D u*/dt, u, v, p
 ``hook`` (IBM)         on its box (per component): R and W the velocity, R the solid
                        fractions and target, W the correction and forcing; the band matrix
@@ -165,9 +169,15 @@ def step_bound(sim, repeats: int = 15) -> StepBound:
     flop_rate = flops / products
     per_byte = pass_time_per_byte(working_set_bytes(sim), s.u.nbytes)
     u, v, p = s.u.nbytes, s.v.nbytes, s.p.nbytes
-    traffic = {
+    if fl._solve_add:
+        # reads u, v, p, N^(n-1) (u and v); writes N, rhs (u and v each); the exact
+        # viscous solves add du to u in their last product, which reads u and v once more
+        explicit, sweep_bytes = (2 * u + 2 * v + p) + (2 * u + 2 * v), sweep_bytes + u + v
+    else:
         # reads u, v, p, N^(n-1) (u and v), du, dv; writes N, rhs, u (u and v each)
-        "explicit": (3 * u + 3 * v + p) + (3 * u + 3 * v),
+        explicit = (3 * u + 3 * v + p) + (3 * u + 3 * v)
+    traffic = {
+        "explicit": explicit,
         "elliptic": sweep_bytes,
         # reads u, v, p, phi, D u*/dt; writes D u*/dt, u, v, p
         "projection_other": (u + v + 3 * p) + (u + v + 2 * p),

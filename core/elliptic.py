@@ -26,6 +26,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from core import tridiagonal
+from core.blas import gemm_add
 from core.grid import Axis
 
 # boundary condition of the *variable* on one side of a 1D operator
@@ -271,6 +272,16 @@ class FastDiagonalization(EllipticSolver):
         if out is None:
             out = np.empty(b.shape)
         eig = self.eig_x if self.mode == "x" else self.eig_y
+        xh = self._coefficients(b, eig)
+        if self.mode == "x":
+            np.matmul(eig.Q, xh.T, out=out)  # x = Q xh
+        else:
+            np.matmul(xh, eig.Q.T, out=out)  # x = xh Q^T
+        return out
+
+    def _coefficients(self, b: np.ndarray, eig: Eigen1D) -> np.ndarray:
+        """The solution's mode coefficients ``xh`` (tridiagonal direction first), in the
+        solver's buffer: the forward transform and the tridiagonal sweeps."""
         # coefficients, tridiagonal direction first: mode x: (Q^-1 b)^T = b^T Q^-T;
         # mode y: b Q^-T
         bh = self._work((b.shape[1], b.shape[0]) if self.mode == "x" else b.shape)
@@ -282,11 +293,24 @@ class FastDiagonalization(EllipticSolver):
         if self._null >= 0:
             col = xh[:, self._null]
             col -= np.dot(self._tri_w, col) / self._tri_w.sum()  # zero-mean gauge
+        return xh
+
+    def solve_add(self, b: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """``target += x`` with ``(a I - c L) x = b`` (``target`` may be a strided view, e.g.
+        the padded velocity's interior): the backward transform's product is added where it
+        lands (``core.blas.gemm_add``, BLAS's ``beta = 1``): what ``target += solve(b)``
+        gives (bitwise while the modes fit in one of BLAS's inner blocks, as on the seed
+        grid; else to rounding), without its temporary and its pass over ``target``."""
+        if self.mode == "both":
+            target += self.solve(b)
+            return target
+        eig = self.eig_x if self.mode == "x" else self.eig_y
+        xh = self._coefficients(b, eig)
         if self.mode == "x":
-            np.matmul(eig.Q, xh.T, out=out)  # x = Q xh
+            gemm_add(eig.Q, xh.T, target)  # target += Q xh
         else:
-            np.matmul(xh, eig.Q.T, out=out)  # x = xh Q^T
-        return out
+            gemm_add(xh, eig.Q.T, target)  # target += xh Q^T
+        return target
 
     def _work(self, shape):
         w = self._workspace

@@ -87,9 +87,11 @@ class FluidState:
 class StepTimings:
     """CPU time spent per part of the step (seconds, accumulated).
 
-    ``elliptic``: the three elliptic solves alone (two viscous, one pressure);
+    ``elliptic``: the three elliptic solves (two viscous, one pressure; the exact viscous
+    solves add ``du`` to ``u`` in their last product);
     ``explicit``: the predictor's right-hand side, advection included (one fused kernel per
-    component), and the update and boundary fills around the predictor solve; ``hook``:
+    component), and the update (factorized solves only) and boundary fills around the
+    predictor solve; ``hook``:
     the immersed boundary; ``projection_other``: divergence, correction, pressure update
     and fills."""
 
@@ -143,7 +145,10 @@ class FluidSolver:
         self._rhs_u, self._rhs_v = np.zeros(grid.shape_u), np.zeros(grid.shape_v)
         self._div = np.zeros(grid.shape_p)
         shape = lambda s: (s[0].stop - s[0].start, s[1].stop - s[1].start)  # noqa: E731
-        self._du, self._dv = np.empty(shape(self.su)), np.empty(shape(self.sv))
+        # the exact solvers add du to u themselves; the factorized ones need du's buffers
+        self._solve_add = hasattr(self.helm_u, "solve_add")
+        self._du, self._dv = ((None, None) if self._solve_add else
+                              (np.empty(shape(self.su)), np.empty(shape(self.sv))))
         self._spare_adv: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
 
     # --- pieces ----------------------------------------------------------------------------
@@ -223,11 +228,16 @@ class FluidSolver:
             rhs_u += dt * fu
             rhs_v += dt * fv
         t3 = clock()  # the elliptic timers hold the solves alone
-        du = self.helm_u.solve(rhs_u[su], out=self._du)
-        dv = self.helm_v.solve(rhs_v[sv], out=self._dv)
-        t4 = clock()
-        s.u[su] += du
-        s.v[sv] += dv
+        if self._solve_add:  # u* = u^n + du, the add inside the solve's last product
+            self.helm_u.solve_add(rhs_u[su], s.u[su])
+            self.helm_v.solve_add(rhs_v[sv], s.v[sv])
+            t4 = clock()
+        else:
+            du = self.helm_u.solve(rhs_u[su], out=self._du)
+            dv = self.helm_v.solve(rhs_v[sv], out=self._dv)
+            t4 = clock()
+            s.u[su] += du
+            s.v[sv] += dv
         self.B.fill_u(s.u)
         self.B.fill_v(s.v)
         t4a = clock()

@@ -100,6 +100,26 @@ def test_fd_backward_error_random_stretched_grids(sys_):
     assert backward_error(A, x, b) <= 1e3 * EPS
 
 
+@settings(max_examples=40, deadline=None)
+@given(systems())
+def test_solve_add_is_target_plus_solve(sys_):
+    """``solve_add(b, t)`` adds the solve to ``t`` (a padded array's interior) inside the
+    last product: equal to ``t + solve(b)`` to the rounding of one addition (bitwise while
+    BLAS takes the modes in one inner block), the ghosts untouched."""
+    grid, var, a, c, rng = sys_
+    fd = FastDiagonalization(*operators(grid, var), a, c)
+    b = rng.standard_normal((fd.op_x.m, fd.op_y.m))
+    padded = rng.standard_normal((fd.op_x.m + 3, fd.op_y.m + 2))
+    before = padded.copy()
+    target = padded[2:2 + fd.op_x.m, 1:1 + fd.op_y.m]
+    ref = target + fd.solve(b)
+    fd.solve_add(b, target)
+    assert np.all(np.abs(target - ref) <= 2 * EPS * np.abs(ref))
+    inner = np.zeros(padded.shape, dtype=bool)
+    inner[2:2 + fd.op_x.m, 1:1 + fd.op_y.m] = True
+    assert np.array_equal(padded[~inner], before[~inner])
+
+
 @pytest.mark.parametrize("var,a,c", [("p", 0.0, -1.0), ("u", 1.0, 1e-3), ("v", 0.0, -1.0)])
 def test_fd_backward_error_seed_grid(var, a, c):
     grid = seed_grid()

@@ -41,11 +41,12 @@ def test_traffic_per_part_is_the_table(sim):
     b = roofline.step_bound(sim, repeats=3)
     s, fl = sim.state, sim.fluid
     u, v, p = s.u.nbytes, s.v.nbytes, s.p.nbytes
-    assert b.traffic_bytes["explicit"] == 6 * u + 6 * v + p
+    assert fl._solve_add  # the exact solvers add du to u in their last product
+    assert b.traffic_bytes["explicit"] == 4 * u + 4 * v + p
     assert b.traffic_bytes["projection_other"] == 2 * u + 2 * v + 5 * p
     assert b.traffic_bytes["body_and_driver"] == u + v + p
     n_m = [so._inv.size for so in (fl.helm_u, fl.helm_v, fl.poisson)]
-    assert b.traffic_bytes["elliptic"] == 3 * 8 * sum(n_m)
+    assert b.traffic_bytes["elliptic"] == 3 * 8 * sum(n_m) + u + v
     box_bytes, box_flops = roofline.ibm_work(sim)
     assert b.traffic_bytes["hook"] == box_bytes > 0 and b.box_flops == box_flops > 0
     # every part costs something, and the parts add up

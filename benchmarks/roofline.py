@@ -112,7 +112,7 @@ def _nbytes(*arrays) -> int:
 def working_set_bytes(sim) -> int:
     """The bytes of the grid-sized arrays a step touches (state, scratch, solvers)."""
     fl, s = sim.fluid, sim.state
-    arrays = [s.u, s.v, s.p, s.adv_u, s.adv_v, *fl._spare_adv,  # AB2: this step's and the last
+    arrays = [s.u, s.v, s.p, s.adv_u, s.adv_v,  # AB2's history, overwritten in place
               fl._rhs_u, fl._rhs_v, fl._du, fl._dv, fl._div, fl._phi]
     for so in (fl.helm_u, fl.helm_v, fl.poisson):
         arrays += [getattr(so, "_inv", None), getattr(so, "_workspace", None),

@@ -139,31 +139,34 @@ class FluidSolver:
         self.helm_v = helmholtz(*ops3[1], 1.0, 0.0, scratch=scratch)
         self.poisson = FastDiagonalization(*ops3[2], 0.0, -1.0, scratch=scratch)
         self.timings = StepTimings() if timed else None
-        self._phi = np.zeros(grid.shape_p)
-        # scratch of one step: the predictor's right-hand sides and the divergence
+        # scratch of one step: the predictor's right-hand sides, then (once the viscous
+        # solves have read them) the projection's D u*/dt and phi in the same memory. The
+        # step's arrays then fit in this machine's last-level cache on the seed grid (12.6
+        # MB instead of 17.2: beyond about 16 MB the copy bandwidth halves, measured on
+        # the 2-core AMD EPYC VM), where the solves ran 1.35x slower in the step than alone.
         self._rhs = fused.PredictorRHS(self.geom)
         self._rhs_u, self._rhs_v = np.zeros(grid.shape_u), np.zeros(grid.shape_v)
-        self._div = np.zeros(grid.shape_p)
+        n_p = int(np.prod(grid.shape_p))
+        self._div = self._rhs_u.reshape(-1)[:n_p].reshape(grid.shape_p)
+        self._phi = self._rhs_v.reshape(-1)[:n_p].reshape(grid.shape_p)
         shape = lambda s: (s[0].stop - s[0].start, s[1].stop - s[1].start)  # noqa: E731
         # the exact solvers add du to u themselves; the factorized ones need du's buffers
         self._solve_add = hasattr(self.helm_u, "solve_add")
         self._du, self._dv = ((None, None) if self._solve_add else
                               (np.empty(shape(self.su)), np.empty(shape(self.sv))))
-        self._spare_adv: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
 
     # --- pieces ----------------------------------------------------------------------------
     def _advection_buffers(self, s: FluidState) -> tuple[np.ndarray, np.ndarray]:
-        """Arrays for this step's advection: the history arrays of two steps ago, which AB2
-        no longer needs (a fresh pair each step cost their page faults and zeroing, about
-        0.3 ms of a 10 ms step on the seed grid). Their ghost cells are zero: every such
-        array was allocated zero here and the kernels write interiors only."""
-        out = []
-        for spare, current, shape in zip(self._spare_adv, (s.adv_u, s.adv_v),
-                                         (s.u.shape, s.v.shape), strict=True):
-            if spare is None or spare is current or spare.shape != shape:
-                spare = np.zeros(shape)
-            out.append(spare)
-        return out[0], out[1]
+        """Arrays for this step's advection: the state's own history arrays, overwritten in
+        place (the kernels read ``N^(n-1)`` at a point before they write ``N^n`` there; a
+        fresh pair each step cost their page faults and zeroing, about 0.3 ms of a 10 ms
+        step on the seed grid, and a second pair 2.3 MB of the step's working set). So
+        after a step ``s.adv_u`` holds the new advection: a caller that wants the old one
+        keeps a copy (``FluidState.copy``, as the converged coupling does). Zero arrays on
+        the first step (the kernels write interiors only: the ghosts stay zero)."""
+        if s.adv_u is None or s.adv_u.shape != s.u.shape or s.adv_v.shape != s.v.shape:
+            return np.zeros(s.u.shape), np.zeros(s.v.shape)
+        return s.adv_u, s.adv_v
 
 
     def _set_dt(self, dt: float) -> None:
@@ -220,7 +223,6 @@ class FluidSolver:
         self._rhs.u(s.u, s.v, s.p, s.adv_u, self.nu, ca, cb, dt, advect, adv_u, rhs_u)
         self._rhs.v(s.u, s.v, s.p, s.adv_v, self.nu, ca, cb, dt, advect, adv_v, rhs_v)
         if advect:
-            self._spare_adv = (s.adv_u, s.adv_v)
             s.adv_u, s.adv_v = adv_u, adv_v
         t1 = clock()
         if self.forcing is not None:

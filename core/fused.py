@@ -5,7 +5,8 @@ passes spent more time in them than in its three elliptic solves).
 
 - ``predictor_rhs_u`` / ``predictor_rhs_v``: the predictor's right-hand side
   ``dt [nu L q - G p - (ca N(q) - cb N_prev)]`` (Adams-Bashforth 2 with coefficients
-  ``ca, cb``), storing the new advection ``N(q)`` for the next step's AB2;
+  ``ca, cb``), storing the new advection ``N(q)`` for the next step's AB2 (over ``N_prev``
+  itself if the caller passes the same array: each entry is read before it is written);
 - ``divergence_scaled``: ``D u* / dt``, the Poisson right-hand side, in one pass;
 - ``project``: the projection's correction ``u -= dt G phi`` on the unknowns and the
   rotational pressure update ``p += phi - theta nu D u*``;
@@ -98,8 +99,9 @@ def _predictor_rhs_u(u, v, p, adv_prev, nu, ca, cb, dt, advect, dxc, dxf, dyc, d
             fs = v[i - 1, j] * hl + v[i, j] * hr
             a = (ue * ue - uw * uw) * rxf + (fn * 0.5 * (c + u[i, j + 1])
                                              - fs * 0.5 * (u[i, j - 1] + c)) * (rxf * rdyc[j])
+            prev = adv_prev[i, j]  # read before adv_out[i, j] is written: they may alias
             adv_out[i, j] = a
-            out[i, j] = dt * (r - (ca * a - cb * adv_prev[i, j]))
+            out[i, j] = dt * (r - (ca * a - cb * prev))
 
 
 @njit(cache=True)
@@ -131,8 +133,9 @@ def _predictor_rhs_v(u, v, p, adv_prev, nu, ca, cb, dt, advect, dxc, dxf, dyc, d
             a = (vn * vn - vs * vs) * rdyf[j] + (fe * 0.5 * (c + v[i + 1, j])
                                                  - fw * 0.5 * (v[i - 1, j] + c)) * (
                 rxc * rdyf[j])
+            prev = adv_prev[i, j]  # read before adv_out[i, j] is written: they may alias
             adv_out[i, j] = a
-            out[i, j] = dt * (r - (ca * a - cb * adv_prev[i, j]))
+            out[i, j] = dt * (r - (ca * a - cb * prev))
 
 
 @njit(cache=True)

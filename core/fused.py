@@ -70,10 +70,12 @@ def all_finite_numpy(u, v, p) -> bool:
 
 
 @njit(cache=True)
-def _predictor_rhs_u(u, v, p, adv_prev, nu, ca, cb, dt, advect, dxc, dxf, dyc, dyf,
-                     rdxc, rdxf, rdyc, rdyf, adv_out, out):
+def _predictor_rhs_u(u, v, p, adv, nu, ca, cb, dt, advect, dxc, dxf, dyc, dyf,
+                     rdxc, rdxf, rdyc, rdyf, out):
     # reciprocal spacings, and the advection branch outside the loops: the inner loop
-    # vectorizes (a division or a branch in it costs 2-3x, measured)
+    # vectorizes (a division or a branch in it costs 2-3x, measured). AB2's history ``adv``
+    # is one array read and written in place: passed as two arguments that alias, LLVM's
+    # run-time overlap check fails and the loop runs scalar (2x slower, measured)
     nx, ny = u.shape[0] - 3, u.shape[1] - 2
     if not advect:
         for i in range(1, nx + 2):
@@ -99,14 +101,14 @@ def _predictor_rhs_u(u, v, p, adv_prev, nu, ca, cb, dt, advect, dxc, dxf, dyc, d
             fs = v[i - 1, j] * hl + v[i, j] * hr
             a = (ue * ue - uw * uw) * rxf + (fn * 0.5 * (c + u[i, j + 1])
                                              - fs * 0.5 * (u[i, j - 1] + c)) * (rxf * rdyc[j])
-            prev = adv_prev[i, j]  # read before adv_out[i, j] is written: they may alias
-            adv_out[i, j] = a
+            prev = adv[i, j]  # N^(n-1), then N^n in its place
+            adv[i, j] = a
             out[i, j] = dt * (r - (ca * a - cb * prev))
 
 
 @njit(cache=True)
-def _predictor_rhs_v(u, v, p, adv_prev, nu, ca, cb, dt, advect, dxc, dxf, dyc, dyf,
-                     rdxc, rdxf, rdyc, rdyf, adv_out, out):
+def _predictor_rhs_v(u, v, p, adv, nu, ca, cb, dt, advect, dxc, dxf, dyc, dyf,
+                     rdxc, rdxf, rdyc, rdyf, out):
     nx, ny = v.shape[0] - 2, v.shape[1] - 3
     if not advect:
         for i in range(1, nx + 1):
@@ -133,8 +135,8 @@ def _predictor_rhs_v(u, v, p, adv_prev, nu, ca, cb, dt, advect, dxc, dxf, dyc, d
             a = (vn * vn - vs * vs) * rdyf[j] + (fe * 0.5 * (c + v[i + 1, j])
                                                  - fw * 0.5 * (v[i - 1, j] + c)) * (
                 rxc * rdyf[j])
-            prev = adv_prev[i, j]  # read before adv_out[i, j] is written: they may alias
-            adv_out[i, j] = a
+            prev = adv[i, j]  # N^(n-1), then N^n in its place
+            adv[i, j] = a
             out[i, j] = dt * (r - (ca * a - cb * prev))
 
 
@@ -192,16 +194,28 @@ class PredictorRHS:
         self.r = tuple(1.0 / x for x in self.a)
 
     def u(self, u, v, p, adv_prev, nu, ca, cb, dt, advect, adv_out, out):
-        prev = adv_out if adv_prev is None else adv_prev
-        _predictor_rhs_u(u, v, p, prev, nu, ca, cb, dt, advect, *self.a, *self.r,
-                         adv_out, out)
+        """The u right-hand side into ``out`` and ``N(u)`` into ``adv_out``, from AB2's
+        ``adv_prev`` (None on the first step, ``cb = 0``; ``adv_prev`` may be ``adv_out``:
+        the history overwritten in place, the fluid step's case)."""
+        _predictor_rhs_u(u, v, p, self._history(adv_prev, adv_out, advect), nu, ca, cb, dt,
+                         advect, *self.a, *self.r, out)
         return out
 
     def v(self, u, v, p, adv_prev, nu, ca, cb, dt, advect, adv_out, out):
-        prev = adv_out if adv_prev is None else adv_prev
-        _predictor_rhs_v(u, v, p, prev, nu, ca, cb, dt, advect, *self.a, *self.r,
-                         adv_out, out)
+        """As :meth:`u`, for v."""
+        _predictor_rhs_v(u, v, p, self._history(adv_prev, adv_out, advect), nu, ca, cb, dt,
+                         advect, *self.a, *self.r, out)
         return out
+
+    @staticmethod
+    def _history(adv_prev, adv_out, advect):
+        # the kernels update the history in place, on the interior (rows and columns 1..-2
+        # of either component); the ghosts of adv_out are left as they are
+        if advect and adv_prev is not None and adv_prev is not adv_out:
+            adv_out[1:-1, 1:-1] = adv_prev[1:-1, 1:-1]
+        elif advect and adv_prev is None:
+            adv_out[1:-1, 1:-1] = 0.0  # first step: cb = 0, any finite history does
+        return adv_out
 
 
 def _bounds(s: tuple[slice, slice]) -> np.ndarray:

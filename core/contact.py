@@ -79,8 +79,14 @@ class SpringContact:
         return y - self.threshold(radius)
 
     def hertz_time(self, mass: float, radius: float, v_c: float) -> float:
+        # hertz_time's formula on scalars (the time step asks for it every step, and the
+        # array function's checks cost more than the arithmetic): E was checked here, the
+        # speed is at least min_onset_speed; a mass or radius that is not > 0 still goes
+        # through the checks (their message)
         speed = max(abs(v_c), self.min_onset_speed)
-        return float(hertz_time(mass, self.youngs_modulus, radius, speed))
+        if not (mass > 0.0 and radius > 0.0 and math.isfinite(mass * radius)):
+            return float(hertz_time(mass, self.youngs_modulus, radius, speed))
+        return ((mass / self.youngs_modulus) ** 2 * radius / (2.0 * speed)) ** 0.2
 
     def duration(self, mass: float, radius: float, v_c: float) -> float:
         """Dry contact duration ``alpha T_H``."""

@@ -238,3 +238,8 @@ def project(u, v, p, phi, div, dt, thnu, dxf, dyf, su, sv, sp) -> None:
 
 def all_finite(u, v, p) -> bool:
     return bool(_finite(u) and _finite(v) and _finite(p))
+
+
+def finite(a) -> bool:
+    """Whether every entry of the 2D ``a`` is finite (``all_finite`` for one array)."""
+    return bool(_finite(a))

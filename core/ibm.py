@@ -39,6 +39,8 @@ body and are doubled (``mirror=True``); the x-force and the torque then vanish b
 
 from __future__ import annotations
 
+import bisect
+import math
 import time
 from dataclasses import dataclass
 
@@ -297,7 +299,8 @@ class DiscIBM:
         # CPU seconds in the boxes' banded Cholesky factorizations and solves (the IBM's own
         # elliptic work, reported apart from its bookkeeping)
         self.box_solve_time = 0.0
-        self._widths = ((grid.x.faces, grid.x.widths), (grid.y.faces, grid.y.widths))
+        self._widths_lists = tuple((a.faces.tolist(), a.widths.tolist())
+                                   for a in (grid.x, grid.y))
         self._h_max = max(float(grid.x.widths.max()), float(grid.y.widths.max()))
 
     # --- geometry --------------------------------------------------------------------------
@@ -436,6 +439,16 @@ class DiscIBM:
                                                                                self._v_y)
             self._box_solvers[comp] = self._box_solver(comp, slice(i0, i1), slice(j0, j1))
 
+    def _widest_cell(self, axis: int, a: float, b: float) -> float:
+        """The widest cell of ``axis`` that intersects ``(a, b)`` (``_range`` on the cells,
+        by bisection of lists: this runs every step, and numpy's searchsorted and max cost
+        more on a scalar and a short slice than the work)."""
+        faces, widths = self._widths_lists[axis]
+        n = len(faces)
+        i0 = bisect.bisect_right(faces, a, 1, n) - 1  # cells whose upper face is <= a
+        i1 = bisect.bisect_left(faces, b, 0, n - 1)  # cells whose lower face is < b
+        return max(widths[i0:max(i0, i1)])
+
     def _cell_near(self, xc: float, yc: float) -> float:
         gx, gy = self.grid.x, self.grid.y
         i = int(np.clip(np.searchsorted(gx.faces, xc) - 1, 0, gx.n - 1))
@@ -443,14 +456,11 @@ class DiscIBM:
         return float(max(gx.widths[i], gy.widths[j]))
 
     def _force_implicit(self, u, v, xc, yc, U, V, omega, dt, c):
-        (fx, wx), (fy, wy) = self._widths
         h = self._h_max
-        reach = self.radius + max(self.margin * np.sqrt(c), 0.0)
+        reach = self.radius + max(self.margin * math.sqrt(c), 0.0)
         # at least a few cells beyond the surface, wherever the body is
-        hx = self.min_margin_cells * float(np.max(wx[
-            self._range(fx[:-1], fx[1:], xc - reach, xc + reach)]))
-        hy = self.min_margin_cells * float(np.max(wy[
-            self._range(fy[:-1], fy[1:], yc - reach, yc + reach)]))
+        hx = self.min_margin_cells * self._widest_cell(0, xc - reach, xc + reach)
+        hy = self.min_margin_cells * self._widest_cell(1, yc - reach, yc + reach)
         reach = max(reach, self.radius + max(hx, hy)) if h > 0 else reach
         self.last_box_size = 0
         fu, mu = self._implicit_component("u", u, xc, yc, (U, -omega), c, reach)

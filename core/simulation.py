@@ -31,6 +31,7 @@ checkpoint, or one of another grid, with a :class:`CheckpointError` that says so
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import time
@@ -52,6 +53,7 @@ from core.diagnostics import derived_results
 from core.film import FilmCorrection
 from core.fluid import FluidSolver, FluidState
 from core.fused import all_finite
+from core.fused import finite as finite_array
 from core.grid import Grid
 from core.ibm import DiscIBM
 
@@ -138,6 +140,7 @@ class Simulation:
     field_writer: Any = field(default=None, repr=False)  # core.io's, made by run() if asked
     _cfl_at: int = -1
     _cfl_value: float = 0.0
+    _axes_lists: tuple | None = None  # the grid's faces and widths as lists (_local_spacing)
 
     # --- construction ----------------------------------------------------------------------
     @classmethod
@@ -205,15 +208,18 @@ class Simulation:
     # --- time step -------------------------------------------------------------------------
     def _local_spacing(self) -> float:
         """Smallest cell size at the body's extreme points, in its directions of motion."""
-        b, s, g = self.body, self.body_state, self.grid
+        b, s = self.body, self.body_state
+        if self._axes_lists is None:  # bisect on lists: numpy's searchsorted costs more on
+            # a scalar than the search itself, and this runs every step
+            g = self.grid
+            self._axes_lists = tuple((a.faces.tolist(), a.widths.tolist()) for a in (g.x, g.y))
+        (xf, xw), (yf, yw) = self._axes_lists
         h = math.inf
-        for yy in (s.y - b.radius, s.y + b.radius):
-            j = int(np.clip(np.searchsorted(g.y.faces, yy) - 1, 0, g.y.n - 1))
-            h = min(h, g.y.widths[j])
+        for yy in (s.y - b.radius, s.y + b.radius):  # the cell holding yy (np.searchsorted)
+            h = min(h, yw[min(max(bisect.bisect_left(yf, yy) - 1, 0), len(yw) - 1)])
         if "x" in b.dofs:
             for xx in (s.x - b.radius, s.x + b.radius):
-                i = int(np.clip(np.searchsorted(g.x.faces, xx) - 1, 0, g.x.n - 1))
-                h = min(h, g.x.widths[i])
+                h = min(h, xw[min(max(bisect.bisect_left(xf, xx) - 1, 0), len(xw) - 1)])
         return float(h)
 
     def _cfl_rate(self) -> float:
@@ -342,7 +348,15 @@ class Simulation:
 
     def _check(self, dt: float) -> None:
         s = self.state
-        if not all_finite(s.u, s.v, s.p):
+        if self.fluid.advection:
+            # the CFL rate, which the next step needs anyway, sums |u| and |v| over every
+            # interior value of u and v: it is non-finite if one of them is (tested in
+            # tests/test_operators.py), so that pass checks the velocity too (the ghosts are
+            # the fills' images of those values); the pressure has its own pass
+            finite = math.isfinite(self._cfl_rate()) and finite_array(s.p)
+        else:
+            finite = all_finite(s.u, s.v, s.p)
+        if not finite:
             bad = np.argwhere(~np.isfinite(s.u))
             where = ""
             if bad.size:

@@ -242,11 +242,14 @@ def test_max_cfl_rate_matches_numpy_reference():
     assert abs(ops.max_cfl_rate(u, v, G["dxc"], G["dyc"]) - ref) <= 1e-14 * ref
 
 
-@settings(max_examples=40, deadline=None)
-@given(grids(), st.sampled_from([None, np.nan, np.inf]), st.floats(0.0, 1.0))
-def test_max_cfl_rate_kernel_matches_reference_and_propagates_nan(gr, bad, where):
-    """The integer-ordered max of the kernel equals numpy's max; a non-finite velocity makes
-    the rate non-finite (a zero field gives exactly 0)."""
+@settings(max_examples=60, deadline=None)
+@given(grids(), st.sampled_from([None, np.nan, np.inf, -np.inf, -np.nan]),
+       st.sampled_from(["u", "v"]), st.floats(0.0, 1.0), st.floats(0.0, 1.0))
+def test_max_cfl_rate_kernel_matches_reference_and_propagates_nan(gr, bad, comp, wi, wj):
+    """The integer-ordered max of the kernel equals numpy's max; a non-finite value anywhere
+    in the interior of u (faces 1..nx+1 x 1..ny, boundary faces included) or v (1..nx x
+    1..ny+1) makes the rate non-finite, a NaN a NaN (the step's blow-up check relies on it;
+    a zero field gives exactly 0)."""
     grid, rng = gr
     G = grid.geometry()
     u, v = rng.standard_normal(grid.shape_u), rng.standard_normal(grid.shape_v)
@@ -256,11 +259,12 @@ def test_max_cfl_rate_kernel_matches_reference_and_propagates_nan(gr, bad, where
         assert ops.max_cfl_rate(u, v, G["dxc"], G["dyc"]) == pytest.approx(ref, rel=1e-14)
         return
     nx, ny = grid.shape
-    i, j = 1 + int(where * (nx - 1)), 1 + int(where * (ny - 1))
-    u[i, j] = bad
+    q, (mi, mj) = (u, (nx + 1, ny)) if comp == "u" else (v, (nx, ny + 1))
+    i, j = 1 + round(wi * (mi - 1)), 1 + round(wj * (mj - 1))
+    q[i, j] = bad
     rate = ops.max_cfl_rate(u, v, G["dxc"], G["dyc"])
     assert not np.isfinite(rate)
-    assert np.isnan(rate) == np.isnan(bad)
+    assert np.isnan(rate) == bool(np.isnan(bad))
 
 
 @pytest.mark.parametrize("bx", AXIS_BCS)

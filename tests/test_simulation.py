@@ -189,6 +189,29 @@ def _poisoned_step(original):
     return step
 
 
+@pytest.mark.parametrize("field,node", [("v", (5, 1)), ("v", (6, 11)), ("p", (4, 4)),
+                                        ("u", (1, 1))])
+def test_a_non_finite_value_anywhere_is_a_blow_up_at_its_step(small_scene, field, node,
+                                                              monkeypatch):
+    """The check that follows each step (the velocity's through the CFL rate, the
+    pressure's on its own) stops the run at the step that made a NaN or inf, in any field,
+    at the first interior node or a wall's face."""
+    original = FluidSolver.step
+
+    def step(self, s, dt, hook=None):
+        out = original(self, s, dt, hook)
+        if s.step == BAD_STEP:
+            getattr(s, field)[node] = np.inf if field == "p" else np.nan
+        return out
+
+    monkeypatch.setattr(FluidSolver, "step", step)
+    sim = Simulation.from_scene(small_scene)
+    with pytest.raises(SimulationError) as info:
+        for _ in range(BAD_STEP + 5):
+            sim.step()
+    assert info.value.kind == "blow-up" and info.value.step == BAD_STEP
+
+
 def test_blow_up_names_step_time_and_place_and_keeps_the_checkpoint(small_scene, tmp_path,
                                                                     monkeypatch):
     scene = small_scene.with_overrides(**{"output.checkpoint_every": 10})

@@ -69,7 +69,14 @@ def all_finite_numpy(u, v, p) -> bool:
 # ----------------------------------------------------------------------------- numba
 
 
-@njit(cache=True)
+# The predictor kernels are compute-bound (about 30 operations a point against 6 array
+# passes): LLVM may fuse multiply-adds and reassociate their sums (21 % faster, measured on
+# the seed grid; the results move by rounding, 2e-16 of the largest term). No "nnan" or
+# "ninf": a NaN or inf must still propagate to the blow-up check.
+PREDICTOR_FASTMATH = {"contract", "reassoc"}
+
+
+@njit(cache=True, fastmath=PREDICTOR_FASTMATH)
 def _predictor_rhs_u(u, v, p, adv, nu, ca, cb, dt, advect, dxc, dxf, dyc, dyf,
                      rdxc, rdxf, rdyc, rdyf, out):
     # reciprocal spacings, and the advection branch outside the loops: the inner loop
@@ -106,7 +113,7 @@ def _predictor_rhs_u(u, v, p, adv, nu, ca, cb, dt, advect, dxc, dxf, dyc, dyf,
             out[i, j] = dt * (r - (ca * a - cb * prev))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=PREDICTOR_FASTMATH)
 def _predictor_rhs_v(u, v, p, adv, nu, ca, cb, dt, advect, dxc, dxf, dyc, dyf,
                      rdxc, rdxf, rdyc, rdyf, out):
     nx, ny = v.shape[0] - 2, v.shape[1] - 3

@@ -14,6 +14,7 @@ from core import fused
 from core import operators as ops
 from core.boundaries import Boundaries
 from core.fluid import FluidSolver, FluidState
+from core.grid import Axis, Grid
 
 TOL = 1e-12  # relative to the largest term of the sum (round-off of a few operations)
 
@@ -73,6 +74,26 @@ def test_project_matches_reference(gr, dt, thnu):
         mask = np.ones(x.shape, bool)
         mask[s] = False
         assert np.array_equal(x[mask], y[mask])
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("field", ["u", "v", "p", "prev"])
+def test_predictor_kernels_propagate_non_finite_values(bad, field):
+    """The predictor kernels may fuse and reassociate (fastmath "contract", "reassoc") but
+    not assume finite values: a NaN or inf in any input reaches the right-hand side next to
+    it (the blow-up check downstream relies on it)."""
+    grid = Grid(Axis(np.linspace(0.0, 1.0, 9)), Axis(np.linspace(0.0, 2.0, 13)))
+    rng = np.random.default_rng(7)
+    rhs = fused.PredictorRHS(grid.geometry())
+    for comp in ("u", "v"):
+        u, v = rng.standard_normal(grid.shape_u), rng.standard_normal(grid.shape_v)
+        p = rng.standard_normal(grid.shape_p)
+        prev = rng.standard_normal(grid.shape_u if comp == "u" else grid.shape_v)
+        {"u": u, "v": v, "p": p, "prev": prev}[field][3, 4] = bad
+        q = u if comp == "u" else v
+        adv, out = np.zeros_like(q), np.zeros_like(q)
+        getattr(rhs, comp)(u, v, p, prev, 0.1, 1.5, 0.5, 1e-3, True, adv, out)
+        assert not np.isfinite(out).all(), (comp, field)
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])

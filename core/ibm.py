@@ -81,15 +81,41 @@ def rectangle_fraction(x0, x1, y0, y1, xc: float, yc: float, radius: float) -> n
 @njit(cache=True)
 def _tensor_fraction(xe, ye, xc, yc, radius, out):
     # tensor_fraction_numpy, one corner row at a time (the quadrant area at a corner is
-    # shared by four cells)
+    # shared by four cells). _quadrant_area_scalar's arithmetic, with what depends on one
+    # coordinate only evaluated once per row or column: the half-chord w and P(-w), P(w)
+    # per column, P(clip(X)) per row; a fresh arcsin only where the corner lies within the
+    # chord (bitwise the same: the same operations on the same values)
     nx, ny = xe.size - 1, ye.size - 1
     r2 = radius * radius
     prev = np.empty(ny + 1)
     cur = np.empty(ny + 1)
+    Y = np.empty(ny + 1)
+    w = np.empty(ny + 1)
+    p_minus = np.empty(ny + 1)  # P(-w)
+    p_plus = np.empty(ny + 1)  # P(w)
+    for j in range(ny + 1):
+        Y[j] = (ye[j] - yc) / radius
+        w[j] = np.sqrt(max(1.0 - Y[j] * Y[j], 0.0))
+        p_minus[j] = _prim_scalar(-w[j])
+        p_plus[j] = _prim_scalar(w[j])
+    p_low = _prim_scalar(-1.0)
     for i in range(nx + 1):
         X = (xe[i] - xc) / radius
+        xcl = min(max(X, -1.0), 1.0)
+        p_x = _prim_scalar(xcl)
         for j in range(ny + 1):
-            cur[j] = _quadrant_area_scalar(X, (ye[j] - yc) / radius)
+            y = Y[j]
+            if y <= -1.0:
+                cur[j] = 0.0
+                continue
+            wj = w[j]
+            m = min(max(xcl, -wj), wj)
+            pm = p_plus[j] if m == wj else (p_minus[j] if m == -wj else _prim_scalar(m))
+            chord = pm - p_minus[j]
+            if y >= 0.0:
+                cur[j] = 2.0 * (p_x - p_low) - (chord - y * (m + wj))
+            else:
+                cur[j] = chord + y * (m + wj)
         if i > 0:
             wx = xe[i] - xe[i - 1]
             for j in range(ny):

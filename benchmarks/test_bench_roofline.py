@@ -9,12 +9,19 @@ measures the bound (``roofline.step_bound``: the solves' dense products at their
 and the step's array passes at the copy bandwidth of a working set of the step's size),
 times ``ROUNDS`` steps (CPU time, each part from the fluid's own timers), then measures the
 bound again and keeps the smaller of the two measurements of each of its components (the
-machine's best, so a burst of load during one of them cannot lower the ratio).
+machine's best, so a burst of load during one of them cannot lower the ratio). The headline
+``step_over_bound`` comes from ``BLOCKS`` paired blocks after that: in each, the bound and
+then (after one untimed step: the bound's copy sweep evicts the step's arrays) the
+fastest of ``STEPS_PER_BLOCK`` steps, seconds apart, so both sides see the same machine;
+the median of the blocks' ratios. On the shared 2-core VM the previous statistic (the
+fastest round over the fastest bound, measured a minute apart) moved 1.37-1.74 in four
+runs in a row; the paired median 1.58-1.68 in three.
 
 ``extra_info``: the bound per part and in all (``bound_<part>_s``, ``bound_s``), the step's
 median CPU time and its mean per part (``step_<part>_s``), their ratios
-(``<part>_over_bound``, from the parts' mean CPU times), ``step_over_bound`` (the step's
-fastest round over the bound; ``step_median_over_bound`` with its median),
+(``<part>_over_bound``, from the parts' mean CPU times), ``step_over_bound`` (the paired
+blocks' median, ``block_ratios`` each block's; ``step_min_over_bound`` the fastest round
+over the fastest bound, ``step_median_over_bound`` with the median round),
 ``solve_over_products`` (the three solves timed alone, repeated, over their six products
 timed the same way: the solve's own overhead), ``step_solves_over_products`` (the same
 solves inside the step, where their operands come from memory) and the bound's inputs
@@ -32,6 +39,7 @@ cancels.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -43,6 +51,8 @@ from benchmarks.test_bench_step import build
 SIZES = (15, 30, 60)
 ROUNDS = {15: 40, 30: 30, 60: 8}
 WARMUP = 5
+BLOCKS = 7  # paired (bound, steps) blocks of the headline ratio
+STEPS_PER_BLOCK = {15: 6, 30: 5, 60: 2}
 TARGET_STEP, TARGET_SOLVES = 1.5, 1.3
 
 
@@ -88,11 +98,20 @@ def test_bench_roofline(benchmark, case):
     per = {k: (t1[k] - t0[k]) / n for k in roofline.PARTS if k != "body_and_driver"}
     mean_cpu, median_cpu, min_cpu = float(np.mean(cpu)), float(np.median(cpu)), min(cpu)
     per["body_and_driver"] = max(mean_cpu - sum(per.values()), 0.0)
-    # the step's fastest round against the bound's fastest measurements: both are what the
-    # machine does at best, and a neighbour's load moves neither (the median moved the
-    # ratio by 25 % between two runs minutes apart on the shared machine; the median's
-    # ratio is recorded too)
-    step_over_bound = min_cpu / bound.total
+    # the headline ratio from paired blocks: the bound, then the step, measured seconds
+    # apart, BLOCKS times; the median of the blocks' ratios
+    block_ratios = []
+    for _ in range(BLOCKS):
+        b = roofline.step_bound(sim, repeats=5)
+        sim.step()  # the bound's copy sweep evicted the step's arrays: one untimed step
+        fastest = math.inf
+        for _ in range(STEPS_PER_BLOCK[cpd]):
+            c0 = time.process_time()
+            sim.step()
+            fastest = min(fastest, time.process_time() - c0)
+        block_ratios.append(fastest / b.total)
+        bound = _min_bound(bound, b)
+    step_over_bound = float(np.median(block_ratios))
     solve_over_products = roofline.solves_alone(sim) / bound.products_s
     step_solves_over_products = per["elliptic"] / bound.products_s
     g = sim.grid
@@ -106,6 +125,7 @@ def test_bench_roofline(benchmark, case):
         "box_flops": bound.box_flops,
         "step_over_bound": step_over_bound, "solve_over_products": solve_over_products,
         "step_solves_over_products": step_solves_over_products,
+        "block_ratios": block_ratios, "step_min_over_bound": min_cpu / bound.total,
     }
     for k in roofline.PARTS:
         info[f"bound_{k}_s"] = bound.parts[k]

@@ -193,3 +193,18 @@ def test_the_excess_blend_adds_the_walls_stokes_increment_to_the_far_drag():
     s = settling()
     assert approach(s, ApproachTerms(blend="excess")).vc_over_vt < \
         approach(s, FULL_TERMS).vc_over_vt - 0.02
+
+
+@pytest.mark.parametrize("ratio,mu", [(8.0, 0.017), (80.0, 0.5)])
+def test_far_drag_scale_is_smooth_in_the_runs_v_t(ratio, mu):
+    """The scale solved for the run's V_t depends smoothly on it: the largest speed is
+    located (the acceleration's sign change), not taken from the integrator's steps, whose
+    largest moved the scale by 1e-5 relative for a 1e-15 change of V_t. A relative change
+    d of V_t moves the scale and V_c/V_t by O(d), not by the steps' jitter."""
+    base = settling(ratio=ratio, mu=mu)
+    a = approach(base)
+    assert abs(a.v_max / base.v_t - 1.0) < 1e-8
+    for d in (1e-15, 1e-12, 1e-9):
+        b = approach(Settling(**{**base.__dict__, "v_t": base.v_t * (1.0 + d)}))
+        assert abs(b.kappa / a.kappa - 1.0) <= 1e-8 + 100.0 * d
+        assert abs(b.vc_over_vt - a.vc_over_vt) <= 1e-8 + 100.0 * d

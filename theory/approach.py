@@ -251,21 +251,30 @@ def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
         return y[1] if t > 0.0 else 1.0
     at_rest.terminal, at_rest.direction = True, -1
 
+    def at_peak(t, y):  # the speed's maxima: the acceleration changes sign, + to -
+        return rhs(t, y)[1]
+    at_peak.terminal, at_peak.direction = False, -1
+
     u0 = 0.0 if explicit else s.v_t
     # a time scale long enough for any approach: the fall from the release gap at a tenth
     # of V_t, or the viscous relaxation of the mass, whichever is longer
     t_end = 100.0 * max(s.release_gap / s.v_t, (m + 3 * m_f) / (s.mu * 4.0 * math.pi))
     sol = solve_ivp(rhs, (0.0, t_end), [s.release_gap, u0], method="LSODA", rtol=_RTOL,
-                    atol=[1e-9 * cut, 1e-9 * s.v_t], events=[at_cutoff, at_rest])
+                    atol=[1e-9 * cut, 1e-9 * s.v_t], events=[at_cutoff, at_rest, at_peak])
     if sol.status < 0:
         raise RuntimeError(f"the approach integration failed: {sol.message}")
-    u = sol.y[1]
-    k = int(u.argmax())
     reached = sol.status == 1 and len(sol.t_events[0]) > 0
     v_c = float(sol.y_events[0][0][1]) if reached else 0.0
-    v_max = float(u[k])
+    # the largest speed: at a located maximum, not the largest of the integrator's steps
+    # (that one moved by 1e-5 relative with a 1e-15 change of V_t, through the far-drag
+    # scale solved for it, measured in the density-ratio case); the steps' largest as well
+    # for a speed that only rises (no maximum before the cut-off)
+    candidates = [(float(y[1]), float(y[0])) for y in sol.y_events[2]]
+    k = int(sol.y[1].argmax())
+    candidates.append((float(sol.y[1][k]), float(sol.y[0][k])))
+    v_max, gap_at_v_max = max(candidates)
     return Approach(vc_over_vt=v_c / v_max if v_max > 0 else 0.0, v_max=v_max,
-                    gap_at_v_max=float(sol.y[0][k]), kappa=kappa, stopped=not reached)
+                    gap_at_v_max=gap_at_v_max, kappa=kappa, stopped=not reached)
 
 
 def approach(s: Settling, terms: ApproachTerms = FULL_TERMS) -> Approach:

@@ -251,30 +251,42 @@ def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
         return y[1] if t > 0.0 else 1.0
     at_rest.terminal, at_rest.direction = True, -1
 
-    def at_peak(t, y):  # the speed's maxima: the acceleration changes sign, + to -
-        return rhs(t, y)[1]
-    at_peak.terminal, at_peak.direction = False, -1
-
     u0 = 0.0 if explicit else s.v_t
     # a time scale long enough for any approach: the fall from the release gap at a tenth
     # of V_t, or the viscous relaxation of the mass, whichever is longer
     t_end = 100.0 * max(s.release_gap / s.v_t, (m + 3 * m_f) / (s.mu * 4.0 * math.pi))
     sol = solve_ivp(rhs, (0.0, t_end), [s.release_gap, u0], method="LSODA", rtol=_RTOL,
-                    atol=[1e-9 * cut, 1e-9 * s.v_t], events=[at_cutoff, at_rest, at_peak])
+                    atol=[1e-9 * cut, 1e-9 * s.v_t], events=[at_cutoff, at_rest],
+                    dense_output=True)
     if sol.status < 0:
         raise RuntimeError(f"the approach integration failed: {sol.message}")
     reached = sol.status == 1 and len(sol.t_events[0]) > 0
     v_c = float(sol.y_events[0][0][1]) if reached else 0.0
-    # the largest speed: at a located maximum, not the largest of the integrator's steps
-    # (that one moved by 1e-5 relative with a 1e-15 change of V_t, through the far-drag
-    # scale solved for it, measured in the density-ratio case); the steps' largest as well
-    # for a speed that only rises (no maximum before the cut-off)
-    candidates = [(float(y[1]), float(y[0])) for y in sol.y_events[2]]
-    k = int(sol.y[1].argmax())
-    candidates.append((float(sol.y[1][k]), float(sol.y[0][k])))
-    v_max, gap_at_v_max = max(candidates)
+    v_max, gap_at_v_max = _largest_speed(sol, rhs)
     return Approach(vc_over_vt=v_c / v_max if v_max > 0 else 0.0, v_max=v_max,
                     gap_at_v_max=gap_at_v_max, kappa=kappa, stopped=not reached)
+
+
+def _largest_speed(sol, rhs) -> tuple[float, float]:
+    """``(speed, gap)`` at the largest speed: the root of the acceleration on the dense
+    output between the steps around the largest step value, not that value itself (it moved
+    the far-drag scale solved for V_t by 1e-5 relative for a 1e-15 change of V_t, measured
+    in the density-ratio case). The largest step value where the acceleration does not
+    change sign there (a speed that only rises, or a maximum at an end)."""
+    t, u = sol.t, sol.y[1]
+    k = int(u.argmax())
+    best = (float(u[k]), float(sol.y[0][k]))
+    a, b = t[max(k - 1, 0)], t[min(k + 1, t.size - 1)]
+
+    def accel(tt: float) -> float:
+        return float(rhs(tt, sol.sol(tt))[1])
+
+    if b > a and accel(a) > 0.0 > accel(b):
+        tp = brentq(accel, a, b, xtol=1e-14 * max(abs(b), 1e-300), rtol=1e-15)
+        zeta, speed = (float(q) for q in sol.sol(tp))
+        if speed > best[0]:
+            best = (speed, zeta)
+    return best
 
 
 def approach(s: Settling, terms: ApproachTerms = FULL_TERMS) -> Approach:

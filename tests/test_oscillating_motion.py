@@ -239,8 +239,11 @@ def test_morison_coefficients_of_a_morison_force_are_exact(cd, ci, n):
     b = _disc(A=0.0016, f=5.0, y0=0.0)
     rho, D = 1000.0, 0.002
     T = 1.0 / b.frequency
-    edges = np.sort(np.concatenate([[0.0, 2 * T], np.random.default_rng(n).uniform(
-        0.0, 2 * T, n)]))
+    # uneven steps: the even step jittered by up to 40 % (uniformly random points instead
+    # leave gaps of 5 % of a period at n = 267, where the rectangle rule's O(dt) error
+    # reached 5 % of C_d)
+    steps = 1.0 + 0.4 * np.random.default_rng(n).uniform(-1.0, 1.0, n + 1)
+    edges = np.concatenate([[0.0], np.cumsum(steps)]) * (2 * T / steps.sum())
     t, dt = edges[1:], np.diff(edges)
     v = -b.max_speed * np.cos(b.angular_frequency * t)
     acc = b.max_speed * b.angular_frequency * np.sin(b.angular_frequency * t)

@@ -240,13 +240,15 @@ class FastDiagonalization(EllipticSolver):
             self._inv_denom = 1.0 / denom
             return
         eig, tri = (self.eig_x, self.op_y) if self.mode == "x" else (self.eig_y, self.op_x)
-        # mode k: ((a - c lam_k) W - c S) xh_k = W bh_k, the modes side by side (axis 1)
-        d = tri.w[:, None] * (self.a - self.c * eig.lam)[None, :] - self.c * tri.diag[:, None]
+        # mode k: ((a - c lam_k) W - c S) xh_k = W bh_k, the modes side by side (axis 1),
+        # factorized into the previous factor's memory (a time-step change refactors)
         self._e = np.ascontiguousarray(-self.c * tri.off) if tri.m > 1 else np.zeros(1)
         pin = np.zeros(eig.lam.size, dtype=bool)
         if self.singular:
             pin[eig.null_index] = True
-        self._inv = tridiagonal.factor(d, self._e, pin)
+        self._inv = tridiagonal.factor_separable(tri.w, self.a - self.c * eig.lam, tri.diag,
+                                                 self.c, self._e, pin,
+                                                 out=getattr(self, "_inv", None))
         self._tri_w = tri.w
         self._null = eig.null_index if self.singular else -1
 

@@ -82,6 +82,37 @@ def _solve_numba(inv, e, r, w, out):
             out[j, k] -= (ej * inv[j, k]) * out[j + 1, k]
 
 
+@njit(cache=True)
+def _factor_separable_numba(w, s, diag, c, e, pin_first, inv):
+    # _factor_numba of d[j, k] = w[j] s[k] - c diag[j], d formed on the fly (the same
+    # operations as numpy's w[:, None] * s[None, :] - c * diag[:, None])
+    n, m = inv.shape
+    for k in range(m):
+        inv[0, k] = 0.0 if pin_first[k] else 1.0 / (w[0] * s[k] - c * diag[0])
+    for j in range(1, n):
+        ejm = e[j - 1]
+        wj, cd = w[j], c * diag[j]
+        for k in range(m):
+            inv[j, k] = 1.0 / ((wj * s[k] - cd) - ejm * (ejm * inv[j - 1, k]))
+
+
+def factor_separable(w: np.ndarray, s: np.ndarray, diag: np.ndarray, c: float,
+                     e: np.ndarray, pin_first: np.ndarray | None = None,
+                     out: np.ndarray | None = None) -> np.ndarray:
+    """``factor`` of the diagonals ``d = w[:, None] * s[None, :] - c * diag[:, None]`` (the
+    fast-diagonalization solve's modes: ``s = a - c lam``) without forming ``d``, into
+    ``out`` if given (shape ``(w.size, s.size)``): a change of the time step refactors the
+    viscous solves with no temporary (their page faults cost more than the sweep). Bitwise
+    ``factor(d, e, pin_first)``."""
+    w, s, diag = (np.ascontiguousarray(x, dtype=float) for x in (w, s, diag))
+    n, m = w.size, s.size
+    pin = np.zeros(m, dtype=np.bool_) if pin_first is None else np.asarray(pin_first, np.bool_)
+    if out is None or out.shape != (n, m) or not out.flags.c_contiguous:
+        out = np.empty((n, m))
+    _factor_separable_numba(w, s, diag, float(c), _padded(e, n), pin, out)
+    return out
+
+
 def _padded(e: np.ndarray, n: int) -> np.ndarray:
     e = np.ascontiguousarray(e, dtype=float)
     if e.size < max(n - 1, 1):

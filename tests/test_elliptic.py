@@ -289,6 +289,25 @@ def test_face_operator_periodic_is_singular_and_symmetric():
 
 @settings(max_examples=60, deadline=None)
 @given(st.integers(1, 12), st.integers(1, 40), st.integers(0, 2**32 - 1), st.booleans(),
+       st.floats(1e-12, 10.0))
+def test_separable_factor_is_the_factor_of_its_diagonals(m, n, seed, pin, c):
+    """``factor_separable`` (the diagonals formed on the fly, into the old factor's memory)
+    is bitwise ``factor`` of ``w s^T - c diag``, the fast-diagonalization solve's modes."""
+    rng = np.random.default_rng(seed)
+    w = rng.uniform(0.1, 2.0, n)
+    s = rng.uniform(0.5, 3.0, m)
+    diag = -rng.uniform(0.1, 4.0, n)
+    e = -c * rng.uniform(0.1, 2.0, max(n - 1, 1))
+    pin_first = (rng.random(m) < 0.3) if pin else None
+    ref = tridiagonal.factor(w[:, None] * s[None, :] - c * diag[:, None], e, pin_first)
+    old = np.full((n, m), np.nan)
+    got = tridiagonal.factor_separable(w, s, diag, c, e, pin_first, out=old)
+    assert got is old and np.array_equal(got, ref)
+    assert np.array_equal(tridiagonal.factor_separable(w, s, diag, c, e, pin_first), ref)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 12), st.integers(1, 40), st.integers(0, 2**32 - 1), st.booleans(),
        st.booleans())
 def test_tridiagonal_numba_matches_numpy(m, n, seed, pin, scaled):
     rng = np.random.default_rng(seed)

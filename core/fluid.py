@@ -140,10 +140,10 @@ class FluidSolver:
         self.poisson = FastDiagonalization(*ops3[2], 0.0, -1.0, scratch=scratch)
         self.timings = StepTimings() if timed else None
         # scratch of one step: the predictor's right-hand sides, then (once the viscous
-        # solves have read them) the projection's D u*/dt and phi in the same memory. The
-        # step's arrays then fit in this machine's last-level cache on the seed grid (12.6
-        # MB instead of 17.2: beyond about 16 MB the copy bandwidth halves, measured on
-        # the 2-core AMD EPYC VM), where the solves ran 1.35x slower in the step than alone.
+        # solves have read them) the projection's D u*/dt and phi in the same memory: the
+        # step's arrays take 12.6 MB on the seed grid instead of 17.2 (on the 2-core AMD
+        # EPYC VM the copy bandwidth halves beyond about 16 MB; the step itself got 0-2 %
+        # faster, within the machine's noise)
         self._rhs = fused.PredictorRHS(self.geom)
         self._rhs_u, self._rhs_v = np.zeros(grid.shape_u), np.zeros(grid.shape_v)
         n_p = int(np.prod(grid.shape_p))

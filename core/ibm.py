@@ -81,10 +81,11 @@ def rectangle_fraction(x0, x1, y0, y1, xc: float, yc: float, radius: float) -> n
 @njit(cache=True)
 def _tensor_fraction(xe, ye, xc, yc, radius, out):
     # tensor_fraction_numpy, one corner row at a time (the quadrant area at a corner is
-    # shared by four cells). _quadrant_area_scalar's arithmetic, with what depends on one
-    # coordinate only evaluated once per row or column: the half-chord w and P(-w), P(w)
-    # per column, P(clip(X)) per row; a fresh arcsin only where the corner lies within the
-    # chord (bitwise the same: the same operations on the same values)
+    # shared by four cells). quadrant_area's arithmetic at each corner, with what depends on
+    # one coordinate only evaluated once per row or column: the half-chord w and P(-w),
+    # P(w) per column, P(clip(X)) per row; a fresh arcsin only where the corner lies within
+    # the chord (the same operations on the same values as the per-corner form it replaced:
+    # bitwise; tensor_fraction_numpy's to rounding, tested)
     nx, ny = xe.size - 1, ye.size - 1
     r2 = radius * radius
     prev = np.empty(ny + 1)
@@ -128,19 +129,6 @@ def _tensor_fraction(xe, ye, xc, yc, radius, out):
 @njit(cache=True)
 def _prim_scalar(X):
     return 0.5 * (X * np.sqrt(max(1.0 - X * X, 0.0)) + np.arcsin(X))
-
-
-@njit(cache=True)
-def _quadrant_area_scalar(x, y):
-    if y <= -1.0:
-        return 0.0
-    xc = min(max(x, -1.0), 1.0)
-    w = np.sqrt(max(1.0 - y * y, 0.0))
-    m = min(max(xc, -w), w)
-    chord = _prim_scalar(m) - _prim_scalar(-w)
-    if y >= 0.0:
-        return 2.0 * (_prim_scalar(xc) - _prim_scalar(-1.0)) - (chord - y * (m + w))
-    return chord + y * (m + w)
 
 
 def tensor_fraction(xe: np.ndarray, ye: np.ndarray, xc: float, yc: float,

@@ -84,7 +84,10 @@ and the end of the case is recorded (metrics and a note).
 
 Acceptance. Each study has at least 3 points; along the ladders (each Taylor-Green curve,
 the Stokes ladder at ``d/R = 1.5``, the DNS ladder of study 3) the error decreases as the
-cost increases; the three tables and figures are written. The slopes and the errors are
+work increases, the work being a count (cells x steps; cells x GMRES iterations for the
+Stokes ladder) so that the verdict does not depend on one run's clock; whether the wall times
+followed the work in the run is reported (``*_wall_monotone_in_work``); the three tables and
+figures are written. The slopes and the errors are
 metrics, not criteria (they measure the machine as much as the method).
 """
 
@@ -223,9 +226,9 @@ def _tgv_study(ctx, p):
     choices = {f"fixed dt={p['dt_fixed']:g}": lambda h: p["dt_fixed"],
                f"CFL {p['cfl']:g}": lambda h: _cfl_dt(h, T, p["cfl"])}
     run(tg, periodic_box(p["levels"][0]), p["dt_fixed"], T)  # warm-up: numba, FFT plans
-    rows, curves, data = [], [], {}
+    rows, curves, data, works = [], [], {}, {}
     for name, dt_of in choices.items():
-        cost, cpu, err = [], [], []
+        cost, cpu, err, work = [], [], [], []
         for n in p["levels"]:
             grid = periodic_box(n)
             h = float(grid.x.widths.max())
@@ -237,9 +240,11 @@ def _tgv_study(ctx, p):
             cost.append(t.median_s)
             cpu.append(t.cpu_median_s)
             err.append(e)
+            work.append(n * n * int(round(T / dt)))  # periodic_box(n) is n x n cells
             rows.append([name, n, h, dt, int(round(T / dt)), e, t.median_s, t.cpu_median_s,
                          t.repeats, t.spread])
         data[name] = (cost, cpu, err)
+        works[name] = work
         curves.append(Curve(name, cost, err, labels=[str(n) for n in p["levels"]],
                             marker="o" if name.startswith("fixed") else "s"))
     names = list(choices)
@@ -259,8 +264,11 @@ def _tgv_study(ctx, p):
         cost, _, err = data[name]
         key = "fixed" if name.startswith("fixed") else "cfl"
         ctx.check(f"tgv_points_{key}", len(err), ">=", 3)
-        ctx.check_true(f"tgv_error_decreases_with_cost_{key}", decreasing_with_cost(cost, err),
-                       f"Taylor-Green, {name}: the error decreases as the wall time grows")
+        ctx.check_true(f"tgv_error_decreases_with_cost_{key}",
+                       decreasing_with_cost(works[name], err),
+                       f"Taylor-Green, {name}: the error decreases as the work (cells x "
+                       "steps) grows")
+        ctx.metric(f"tgv_wall_monotone_in_work_{key}", float(_monotone(works[name], cost)))
     front = pareto_front([c for n in names for c in data[n][0]],
                          [e for n in names for e in data[n][2]])
     flat = [(n, lev) for n in names for lev in p["levels"]]
@@ -295,10 +303,10 @@ def _jo_study(ctx, p):
     ladder = [tuple(x) for x in p["ladder"]]
     c0, f0 = ladder[0]
     steady_wall_force(p["gaps"][0], c0, f0, box)  # warm-up: numba kernels of the IBM
-    rows, curves, data = [], [], {}
+    rows, curves, data, works = [], [], {}, {}
     for d in p["gaps"]:
         ref = jeffrey_onishi(d)
-        cost, cpu, err = [], [], []
+        cost, cpu, err, work = [], [], [], []
         for cpd, film_cells in ladder:
             t = time_call(lambda d=d, c=cpd, f=film_cells: steady_wall_force(d, c, f, box),
                           repeat=p["repeat"], budget_s=p["budget_s"])
@@ -308,10 +316,12 @@ def _jo_study(ctx, p):
             cpu.append(t.cpu_median_s)
             err.append(abs(rel))
             nx, ny = r.grid.shape
+            work.append(nx * ny * r.iterations)
             rows.append([_label_gap(d), cpd, film_cells, f"{nx} x {ny}", r.coefficient, ref,
                          rel, t.median_s, t.cpu_median_s, t.repeats, r.iterations,
                          "ok" if r.gmres_info == 0 else f"gmres info {r.gmres_info}"])
         data[d] = (cost, cpu, err)
+        works[d] = work
         curves.append(Curve(_label_gap(d), cost, err,
                             labels=[f"{c:g}/{g}" for c, g in ladder],
                             marker="o" if d == p["criterion_gap"] else "s"))
@@ -335,13 +345,14 @@ def _jo_study(ctx, p):
     ctx.metric("jo_best_error_per_second", min(within) if within else math.nan)
     for d, (_, _, es) in data.items():
         ctx.check(f"jo_points_{_label_gap(d)}", len(es), ">=", 3)
-    ctx.check_true("jo_error_decreases_with_cost", decreasing_with_cost(cost, err),
+    ctx.check_true("jo_error_decreases_with_cost", decreasing_with_cost(works[dc], err),
                    f"Stokes cylinder-wall at {_label_gap(dc)}: the force error decreases as "
-                   "the wall time grows")
+                   "the work (cells x GMRES iterations) grows")
+    ctx.metric("jo_wall_monotone_in_work", float(_monotone(works[dc], cost)))
     other = [d for d in p["gaps"] if d != dc]
     for d in other:
         cs, _, es = data[d]
-        mono = decreasing_with_cost(cs, es)
+        mono = decreasing_with_cost(works[d], es)
         ctx.metric(f"jo_monotone_{_label_gap(d)}", float(mono))
         if not mono:
             k2 = int(np.argmin(es))
@@ -385,6 +396,12 @@ def _dns_scenes(p):
                                      "grid.x_gap_cells_per_radius": float(xg)})
               for cpd, gap, xg in p["ladder"]]
     return base, mu, scenes
+
+
+def _monotone(work, wall) -> bool:
+    """True if, ordered by the work count, the measured wall times strictly increase: the
+    criteria order by work (a count); this says whether the clock agreed in this run."""
+    return decreasing_with_cost(work, [-w for w in wall])
 
 
 def _f(x) -> float:
@@ -608,10 +625,15 @@ def _e_study(ctx, p):
     n_points = len(ok) + len(mres)
     ctx.check("e_points", n_points, ">=", 3)
     ctx.check("e_dns_levels", len(ok), ">=", 3)
+    # ordered by the work (cells x steps), a count: one run's wall time is too noisy on a
+    # shared machine to order neighbouring levels (a 2.24 s coarsest level once came out
+    # slower than the next level's 2.08 s); whether the wall times follow is reported
+    work = [x["cells"] * _f(x["steps"]) for x in ladder]
     ctx.check_true("e_dns_error_decreases_with_cost",
-                   len(ladder) >= 2 and decreasing_with_cost([x["wall"] for x in ladder],
-                                                             [abs(x["err"]) for x in ladder]),
-                   f"DNS ladder: |e - e_ref| ({ref_name}) decreases as the wall time grows")
+                   len(ladder) >= 2 and decreasing_with_cost(work, [abs(x["err"]) for x in ladder]),
+                   f"DNS ladder: |e - e_ref| ({ref_name}) decreases as the work (cells x "
+                   "steps) grows")
+    ctx.metric("e_dns_wall_monotone_in_work", float(_monotone(work, [x["wall"] for x in ladder])))
 
     # ---- figure
     _e_figure(ctx, ladder, dns, mres, e_ref, ref_name, g if use_rich else None, ref_unc,

@@ -29,6 +29,13 @@ speed toward the wall, ``zeta`` the gap, ``d zeta/dt = -u``:
   does), so ``blend = "max"`` takes the larger one (the same reasoning as
   :mod:`theory.drag`'s ``max(F_Faxen, F_White)``); ``blend = "sum"`` adds them, which
   counts the far field twice where both are of the same size.
+* ``wall = "measured"``: the wall's quasi-steady resistance at the body's Reynolds number
+  as the solver measures it at constant speed (:mod:`theory.wall_resistance`): ``F_far +
+  Phi(zeta/R, Re_u) mu u f_JO(zeta/R)`` with ``Re_u = rho_f u D/mu`` the current speed's
+  (needs ``blend = "sum"``). Measured at constant speed, it contains potential flow's
+  ``(1/2) m_a' u^2`` (dropped from the balance then, not counted twice) but not the
+  acceleration reaction, which the mass ``m + m_a(zeta)`` keeps. It is a measured input,
+  not a limit, and it is not taken from a rebound: the held approaches never reach the wall.
 * ``m_a = C(zeta/R) rho_f pi R^2`` the wall-dependent added mass of potential flow
   (:func:`theory.added_mass.wall_added_mass_coefficient`, 1 far away, ``pi^2/3 - 1`` at
   contact) with its ``(1/2) m_a' u^2`` term (Lagrange's equation for a mass that depends on
@@ -99,16 +106,18 @@ from theory.added_mass import coefficient_at, slope_at
 from theory.drag import drag_force, faxen_lambda
 from theory.lubrication import FORCES, LUBRICATION_FORMS
 from theory.validation import check_choice
+from theory.wall_resistance import excess_coefficient
 
 DRAG_MODES = ("explicit", "balanced")
+WALL_FORMS = (*LUBRICATION_FORMS, "measured")
 BLENDS = ("max", "sum", "excess")
 FILM_FORMS = ("convective", "o-re")
 FILM_BETA = 6.0 / 5.0  # momentum flux of the parabolic film profile over the plug flow's
 KAPPA_BRACKET = (0.02, 50.0)  # far-drag scales searched for the run's V_t
 _RTOL = 1e-9
 
-__all__ = ["DRAG_MODES", "BLENDS", "FILM_FORMS", "FILM_BETA", "film_terms", "Settling",
-           "ApproachTerms", "SEED_TERMS", "FULL_TERMS", "Approach", "approach"]
+__all__ = ["DRAG_MODES", "WALL_FORMS", "BLENDS", "FILM_FORMS", "FILM_BETA", "film_terms",
+           "Settling", "ApproachTerms", "SEED_TERMS", "FULL_TERMS", "Approach", "approach"]
 
 
 @dataclass(frozen=True)
@@ -156,8 +165,13 @@ class ApproachTerms:
     def __post_init__(self) -> None:
         check_choice("drag", self.drag, DRAG_MODES)
         if self.wall is not None:
-            check_choice("wall", self.wall, LUBRICATION_FORMS)
+            check_choice("wall", self.wall, WALL_FORMS)
         check_choice("blend", self.blend, BLENDS)
+        if self.wall == "measured" and (self.blend != "sum" or self.film is not None):
+            raise ValueError("ApproachTerms.wall = 'measured' is the excess over the far "
+                             "drag at constant speed, film and potential-flow u^2 included: "
+                             "it needs blend = 'sum' and film = None; got blend = "
+                             f"{self.blend!r}, film = {self.film!r}")
         if self.film is not None:
             check_choice("film", self.film, FILM_FORMS)
             if not self.added_mass:
@@ -169,6 +183,7 @@ class ApproachTerms:
     def label(self) -> str:
         parts = ["far drag and weight" if self.drag == "explicit" else "drag = weight",
                  {"jeffrey-onishi": "Jeffrey & Onishi", "leading": "leading-order film",
+                  "measured": "measured wall excess (theory.wall_resistance)",
                   None: "no wall resistance"}[self.wall],
                  "wall added mass" if self.added_mass else "C_M = 1"]
         if self.film is not None:
@@ -220,8 +235,11 @@ def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
     m = s.rho_p * math.pi * R * R
     m_f = s.rho_f * math.pi * R * R
     weight = (s.rho_p - s.rho_f) * s.gravity * math.pi * R * R
-    f_wall = FORCES[terms.wall][0] if terms.wall is not None else None
+    measured = terms.wall == "measured"
+    f_wall = FORCES["jeffrey-onishi" if measured else terms.wall][0] \
+        if terms.wall is not None else None
     explicit = terms.drag == "explicit"
+    re_per_speed = s.rho_f * 2.0 * R / s.mu
     cut = s.eta * R
     # the confined far field's own Stokes resistance (0 unbounded): what the wall adds to
     # it is the excess of F_wall over it
@@ -231,6 +249,8 @@ def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
         zeta, u = y
         h = max(zeta, cut) / R
         f_visc = s.mu * u * f_wall(h) if f_wall is not None else 0.0
+        if measured:  # the measured excess over the far drag, in units of f_JO
+            f_visc *= excess_coefficient(h, re_per_speed * max(u, 0.0))
         if explicit:
             f_far = kappa * drag_force(max(u, 0.0), R, s.rho_f, s.mu, s.half_width)
             drive = weight - _blend(terms.blend, f_far, f_visc, s.mu * u * lam_far)
@@ -238,7 +258,8 @@ def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
             drive = -f_visc
         if terms.added_mass:
             C, dC, extra = film_terms(h, terms.film)
-            drive += 0.5 * (1.0 + extra) * m_f * dC / R * u * u
+            if not measured:  # a force at constant speed: the measured excess has it
+                drive += 0.5 * (1.0 + extra) * m_f * dC / R * u * u
         else:
             C = 1.0
         return [-u, drive / (m + m_f * C)]

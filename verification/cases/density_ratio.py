@@ -103,6 +103,7 @@ VARIANTS = {
     "full": FULL_TERMS,
     "full-AM": ApproachTerms(drag="explicit", wall="jeffrey-onishi", added_mass=False),
     "full+film": ApproachTerms(film="o-re"),
+    "measured": ApproachTerms(wall="measured", blend="sum"),
 }
 FILM_VARIANT = "full+film"  # the full model with the film's inertia: reported, not the criterion
 VARIANT_TEXT = ("'seed' the seed's model from the release height (leading-order film, drag "
@@ -112,7 +113,10 @@ VARIANT_TEXT = ("'seed' the seed's model from the release height (leading-order 
                 "resistance instead of the film's leading term: the unsteady model; "
                 "'full-AM' the full model with C_M = 1; 'full+film' the full model with the "
                 "squeeze film's O(Re) inertia (the parabolic profile: 6/5 of the wall's "
-                "added mass, theory.approach)")
+                "added mass, theory.approach); 'measured' the far drag plus the wall's "
+                "quasi-steady excess as the solver measures it at constant speed and at the "
+                "current Reynolds number (theory.wall_resistance, no rebound in it), with "
+                "the wall's added mass")
 
 
 @register("density-ratio",

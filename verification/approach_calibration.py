@@ -1,0 +1,100 @@
+"""The wall's quasi-steady resistance at finite Reynolds number, measured by the solver.
+
+``theory.approach``'s wall terms are limits: Jeffrey & Onishi's Stokes resistance, potential
+flow's added mass, and a far drag. Between them, at gaps of a few radii and Reynolds numbers
+of 1-500, none holds: the disc held at its speed on the way to the wall feels 1.8 times its
+far drag at a gap of one radius on the quick grid, where the largest of the limits gives 1.0
+and their sum 1.8 only there (issue 16's diagnostic). No published resistance covers a
+cylinder approaching a wall at these Reynolds numbers, so the suite measures one, once, with
+an experiment that is not a rebound:
+
+* the seed's scene (``scenes/seed-rebound.toml``, 30 cells per diameter, 20 across ``eta R``)
+  at density ratio 8 with the viscosity set by ``target_stokes = Re_target`` (at ratio 8 the
+  Reynolds number ``rho_f V_t D/mu`` is about St), released at rest from 90 R;
+* at a gap of :data:`HOLD_GAP` R the body's speed ``u`` is frozen and it is moved at that
+  speed to the wall (prescribed motion): the wake is the one of the free fall, the speed
+  does not change, and the force is the quasi-steady one;
+* ``Phi(zeta, Re) = (F(zeta) - F(zeta_ref)) / (mu u f(zeta/R))``: the excess of the force
+  over its value at :data:`REF_GAP` R in units of Jeffrey & Onishi's resistance ``f`` at the
+  same gap and speed, ``Re = rho_f u D / mu`` the held speed's Reynolds number. ``Phi -> 1``
+  in the film (the grid resolves Jeffrey & Onishi's force there), ``Phi -> 0`` far away; it
+  includes potential flow's ``-(1/2) m_a' u^2`` (present at constant speed) and the wake's
+  share.
+
+``python -m verification.approach_calibration`` runs the experiments (one process per core,
+about a minute each) and prints the table that ``theory/wall_resistance.py`` holds.
+Nothing here is fitted to a rebound: the held approaches never touch the wall.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+SCENE = Path(__file__).resolve().parents[1] / "scenes" / "seed-rebound.toml"
+RE_TARGETS = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 700.0)
+HOLD_GAP = 8.0  # gap (in R) where the speed is frozen
+REF_GAP = 6.0  # gap (in R) of the reference force F(zeta_ref), past the switch's transient
+END_GAP = 0.012  # the last gap recorded (in R): just above the cut-off eta R = 0.01 R
+GAPS = (0.012, 0.015, 0.02, 0.03, 0.05, 0.07, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0,
+        3.0, 4.0)
+
+
+def held_approach(re_target: float, scene_path: Path = SCENE) -> dict:
+    """One experiment: ``{"Re", "u", "mu", "phi"}`` (``phi`` at :data:`GAPS`)."""
+    from core.scene import load_scene
+    from core.simulation import Simulation
+    from theory.lubrication import jeffrey_onishi
+
+    # no time limit: the slowest fall (Re 1) takes several seconds of simulated time
+    scene = load_scene(scene_path).with_overrides(**{"fluid.target_stokes": re_target,
+                                                     "run.t_end": 1e3})
+    sim = Simulation.from_scene(scene)
+    R = scene.body.radius
+    y_wall = scene.domain.y_min
+
+    def gap() -> float:
+        return (sim.body_state.y - R - y_wall) / R
+
+    while gap() > HOLD_GAP:
+        sim.step()
+    u = abs(sim.body_state.v)
+    sim.body = replace(sim.body, motion="prescribed", contact=None)
+    sim.body_state = replace(sim.body_state, v=-u)
+    g, F = [], []
+    while gap() > END_GAP:
+        sim.step()
+        g.append(gap())
+        F.append(float(sim.F_h[1]))
+    g, F = np.array(g[::-1]), np.array(F[::-1])  # increasing gap
+    F_ref = float(np.interp(REF_GAP, g, F))
+    mu = sim.mu
+    phi = []
+    for z in GAPS:
+        Fz = float(np.interp(z, g, F))
+        phi.append((Fz - F_ref) / (mu * u * float(jeffrey_onishi(1.0 + z))))
+    rho = scene.fluid.density
+    return {"Re": rho * u * 2.0 * R / mu, "u": u, "mu": mu, "phi": phi}
+
+
+def main() -> int:
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        rows = list(pool.map(held_approach, RE_TARGETS))
+    print(f"# Phi(zeta/R, Re) = (F - F({REF_GAP:g} R)) / (mu u f_JO); held from {HOLD_GAP:g} R "
+          f"on {SCENE.name}")
+    print(f"GAPS = {GAPS!r}")
+    print("PHI = (")
+    for r in rows:
+        print(f"    ({r['Re']:.4g}, ({', '.join(f'{p:.4f}' for p in r['phi'])})),"
+              f"  # u = {r['u']:.4g} m/s, mu = {r['mu']:.4g} Pa s")
+    print(")")
+    return 0 if all(all(math.isfinite(p) for p in r["phi"]) for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

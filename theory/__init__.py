@@ -14,6 +14,10 @@ Modules:
 - :mod:`theory.ode`: the seed's lubrication/spring ODE, solved numerically;
 - :mod:`theory.added_mass`: the potential-flow added mass near a wall and the approach
   model with it;
+- :mod:`theory.approach`: the approach to the wall with the unsteady terms, each switchable;
+- :mod:`theory.wall_resistance`: the wall's quasi-steady resistance at finite Reynolds
+  number, a table the solver measured (``verification/approach_calibration.py``), for
+  ``theory.approach``'s ``wall = "measured"``;
 - :mod:`theory.validation`: the argument checks every formula shares.
 
 What ``core`` imports from here, and why (the solver needs these numbers itself;

@@ -21,16 +21,27 @@ References.
 * ``e_AM``: the seed's approach plus the wall's potential-flow added mass
   (``theory.added_mass.approach_vc_over_vt``, as in ``rebound-st-sweep``'s T-REB-4).
 * The unsteady force balance of ``theory.approach`` (no parameter fitted to the rebound
-  DNS): Jeffrey & Onishi's exact wall resistance, the wall's added mass with its
-  ``(1/2) m_a' u^2`` term, the apparent weight and the far drag scaled to the run's own V_t,
-  released from rest at the scene's height; each term switched on in turn (T-DR-2), and
-  ``e`` from it times the seed's contact part with the measured ``t_c``. ``full+film``
-  adds the squeeze film's own inertia (the parabolic profile's O(Re_film) inertia, 6/5 of
-  potential flow's wall added mass, derived in ``theory.approach``): a reported variant.
-  It closes little of the gap (full tier v0.4.0: largest |error| 0.087 -> 0.083, 0.081 ->
-  0.075 at rho_p/rho_f = 8, eta = 0.01), because the DNS is already 2-4.5 % slower than
-  the model at a gap of R at rho_p/rho_f = 8, where no film exists yet; the criterion
-  stays on ``full``.
+  DNS), each term switched on in turn (T-DR-2), released from rest at the scene's height,
+  with the apparent weight and the far drag scaled to the run's own V_t:
+
+  - ``full``, the model of limits alone: Jeffrey & Onishi's exact wall resistance, the
+    wall's potential-flow added mass with its ``(1/2) m_a' u^2`` term. Against the full
+    tier's DNS it is off by up to 0.087 (v0.4.0): the DNS is already 2-4.5 % slower than
+    it at a gap of R at rho_p/rho_f = 8, where no film exists yet. ``full+film`` adds the
+    squeeze film's own inertia (6/5 of potential flow's wall added mass, derived in
+    ``theory.approach``) and closes little of that (0.087 -> 0.083).
+  - ``measured``, the model of the criterion: the far drag plus the wall's quasi-steady
+    excess resistance at the current speed's Reynolds number as the solver measures it
+    with the disc held at constant speed from 8 R to the wall (``theory.wall_resistance``,
+    ``verification/approach_calibration.py``: no rebound, no contact in it), and the
+    wall's added mass in the inertia (its ``u^2`` term is in the measured force). What the
+    limits miss is the wall's resistance at gaps of 0.3-3 R and Reynolds numbers of
+    10-900, 1.2 to 13 times Jeffrey & Onishi's there; with it, what is left between the
+    model and the rebound DNS is what a quasi-steady resistance and potential flow's
+    acceleration reaction leave out (the history force, the wake's own unsteadiness).
+
+  ``e`` from the ``measured`` model times the seed's contact part with the measured
+  ``t_c``.
 
 Checks (issue 16's restatement of the rigid-contact criterion; ``rebound-st-sweep`` keeps
 ``max_dev_e_rb_rigid`` as a reported metric).
@@ -41,9 +52,11 @@ Checks (issue 16's restatement of the rigid-contact criterion; ``rebound-st-swee
   runs with ``St >= 3 St_c`` (the seed's "upper bound"); the other ratios reported.
 * ``deficit_scaling``: the large-St approach deficit ``(1 - St_c/St) - V_c/V_t`` (mean over
   ``St >= 10 St_c``) at density ratio 80 is at most a fifth of that at 8, in magnitude.
-* ``model_max_dev_vc``: the unsteady model's ``|V_c/V_t - DNS|`` <= 0.02 over every rigid run
-  with ``St >= 2 St_c`` at all three density ratios (a criterion of the full tier, where the
-  film is resolved as the seed resolves it; reported in the quick tier).
+* ``model_max_dev_vc``: the unsteady model's (``measured``) ``|V_c/V_t - DNS|`` <= 0.02 over
+  every rigid run with ``St >= 2 St_c`` at all three density ratios (a criterion of the full
+  tier, where the film is resolved as the seed resolves it and as the wall resistance was
+  measured; reported in the quick tier, whose coarser grid resolves less of the film than
+  the measurement's); ``limits_model_max_dev_vc`` the same for ``full``, reported.
 
 Fit (reported): the approach deficit against the fluid's share of the inertia and the
 viscous time scale, ``deficit = A rho_f/rho* - B/St`` (and with an ``ln Re`` term), least
@@ -106,6 +119,8 @@ VARIANTS = {
     "measured": ApproachTerms(wall="measured", blend="sum"),
 }
 FILM_VARIANT = "full+film"  # the full model with the film's inertia: reported, not the criterion
+LIMITS_VARIANT = "full"  # the model made of limits alone (Jeffrey & Onishi, potential flow)
+MODEL_VARIANT = "measured"  # the model of the criterion and of e_model
 VARIANT_TEXT = ("'seed' the seed's model from the release height (leading-order film, drag "
                 "= weight, C_M = 1); '+AM' with the wall's added mass and its (1/2) m_a' "
                 "u^2 term; '+W' the apparent weight and the far drag explicit, from rest "
@@ -206,10 +221,11 @@ def _add_models(ctx, rows: list[dict[str, Any]]) -> None:
                 raise RuntimeError(f"model {name} at rho_p/rho_f = {w['ratio']:g}, St = "
                                    f"{w['run'].St:.4g} failed: {r.get('error')}")
             w[f"vc_{name}"] = r["vc_over_vt"]
-            if name == "full":
+            if name == LIMITS_VARIANT:
                 w["kappa"] = r["kappa"]
-        w["model_err"] = w["vc_full"] - w["run"].Vc_over_Vt
-        w["e_model"] = w["vc_full"] * w["contact_seed"]
+        w["model_err"] = w[f"vc_{MODEL_VARIANT}"] - w["run"].Vc_over_Vt
+        w["limits_err"] = w[f"vc_{LIMITS_VARIANT}"] - w["run"].Vc_over_Vt
+        w["e_model"] = w[f"vc_{MODEL_VARIANT}"] * w["contact_seed"]
     kappas = [w["kappa"] for w in good]
     if kappas:
         ctx.metric("far_drag_scale_min", min(kappas))
@@ -236,14 +252,15 @@ def _tables(ctx, rows: list[dict[str, Any]]) -> None:
     good = [w for w in rows if w["ok"]]
     ctx.table("T-DR-2", "Approach V_c/V_t of each model against the DNS (theory.approach): "
               + VARIANT_TEXT + "; e_AM the seed's model with the added mass from far away; "
-              "e from the full model times the seed's contact part exp(-lambda t_c/2m*) "
-              "with the measured t_c",
+              f"e from the '{MODEL_VARIANT}' model times the seed's contact part "
+              "exp(-lambda t_c/2m*) with the measured t_c",
               ["rho_p/rho_f", "eta", "St", "DNS V_c/V_t", "1 - St_c/St", "deficit",
-               "e_AM approach", *VARIANTS, "full - DNS", "DNS e", "e_RB", "e seed (t_c)",
-               "e model"],
+               "e_AM approach", *VARIANTS, f"{LIMITS_VARIANT} - DNS", f"{MODEL_VARIANT} - DNS",
+               "DNS e", "e_RB", "e seed (t_c)", "e model"],
               [[w["ratio"], w["eta"], w["run"].St, w["run"].Vc_over_Vt, w["vc_rb"],
-                w["deficit"], w["vc_am"], *[w[f"vc_{n}"] for n in VARIANTS], w["model_err"],
-                w["run"].e, w["vc_rb"], w["e_seed_tc"], w["e_model"]] for w in good])
+                w["deficit"], w["vc_am"], *[w[f"vc_{n}"] for n in VARIANTS], w["limits_err"],
+                w["model_err"], w["run"].e, w["vc_rb"], w["e_seed_tc"], w["e_model"]]
+               for w in good])
     per = []
     for eta in sorted({w["eta"] for w in good}):
         for ratio in RATIOS:
@@ -260,16 +277,17 @@ def _tables(ctx, rows: list[dict[str, Any]]) -> None:
             row += [float(np.max(np.abs(err_s))), float(np.max(np.abs(err_e)))]
             per.append(row)
             tag = f"r{ratio:g}_eta{eta:g}"
-            full = 3 + 2 * (2 + list(VARIANTS).index("full"))
-            ctx.metric(f"model_max_dev_vc_{tag}", row[full])
+            col = {n: 3 + 2 * (2 + list(VARIANTS).index(n)) for n in VARIANTS}
+            ctx.metric(f"model_max_dev_vc_{tag}", row[col[MODEL_VARIANT]])
+            ctx.metric(f"limits_model_max_dev_vc_{tag}", row[col[LIMITS_VARIANT]])
             ctx.metric(f"seed_max_dev_vc_{tag}", row[3])
     cols = ["rho_p/rho_f", "eta", "runs (St >= 2 St_c)"]
     for name in ("1 - St_c/St", "e_AM", *VARIANTS):
         cols += [f"{name} max |err|", f"{name} mean err"]
-    cols += ["e seed (t_c) max |err|", "e model max |err|"]
+    cols += ["e seed (t_c) max |err|", f"e model ({MODEL_VARIANT}) max |err|"]
     ctx.table("T-DR-3", "Each model's error in V_c/V_t per density ratio (runs with "
               "St >= 2 St_c; err = model - DNS), and in e (the seed's e with the measured "
-              "contact time, and the full model's)", cols, per)
+              f"contact time, and the '{MODEL_VARIANT}' model's)", cols, per)
 
 
 # --------------------------------------------------------------------------- criteria
@@ -296,7 +314,7 @@ def _criteria(ctx, good: list[dict[str, Any]], p: dict[str, Any],
                  "the body is faster than the seed's model because the weight pushes on "
                  "while the drag falls with the speed (the seed's 'drag = weight at every "
                  "position'), not because of inertia, and the unsteady model, which has that "
-                 f"term, is within {abs(worst['vc_full'] - worst['run'].Vc_over_Vt):.4f} "
+                 f"term, is within {abs(worst['model_err']):.4f} "
                  f"there. By the fit the seed's model is within {QUASI_STEADY_TOL:g} at this "
                  f"density ratio from St = {st_ok:.0f} ({st_ok / worst['run'].St * worst['k']:.1f} "
                  "St_c) on")
@@ -336,6 +354,8 @@ def _criteria(ctx, good: list[dict[str, Any]], p: dict[str, Any],
                  f"against the {MODEL_TOL:g} of model_max_dev_vc): the film's 6/5 is a "
                  "fifth of potential flow's wall inertia where the film is thin, while the "
                  "DNS is already slower than the model at a gap of R")
+    limits = max((abs(w["limits_err"]) for w in sel), default=math.nan)
+    ctx.metric("limits_model_max_dev_vc", limits)
     worst = max(sel, key=lambda w: abs(w["model_err"]), default=None)
     dev_m = abs(worst["model_err"]) if worst else math.nan
     if p["model_criterion"]:
@@ -343,9 +363,11 @@ def _criteria(ctx, good: list[dict[str, Any]], p: dict[str, Any],
     else:
         ctx.metric("model_max_dev_vc", dev_m)
     if worst is not None:
-        ctx.note(f"unsteady model, St >= {MODEL_MIN:g} St_c ({len(sel)} runs): largest "
-                 f"|V_c/V_t - DNS| = {dev_m:.4f} at rho_p/rho_f = {worst['ratio']:g}, eta "
-                 f"{worst['eta']:g}, St = {worst['run'].St:.4g}"
+        ctx.note(f"unsteady model ('{MODEL_VARIANT}'), St >= {MODEL_MIN:g} St_c ({len(sel)} "
+                 f"runs): largest |V_c/V_t - DNS| = {dev_m:.4f} at rho_p/rho_f = "
+                 f"{worst['ratio']:g}, eta {worst['eta']:g}, St = {worst['run'].St:.4g} "
+                 f"({worst['k']:.2f} St_c); the model of limits alone ('{LIMITS_VARIANT}': "
+                 f"Jeffrey & Onishi, potential flow, far drag) is off by up to {limits:.4f}"
                  + ("" if p["model_criterion"] else " (reported; a criterion of the full "
                     "tier, whose grid resolves the film as the seed's does)"))
 
@@ -375,17 +397,18 @@ def _fits(ctx, good: list[dict[str, Any]]) -> tuple[float, float] | None:
         summary.append([name, *[float(c) for c in coef], *([math.nan] * (3 - len(coef))),
                         float(np.sqrt(np.mean(res**2))), float(np.max(np.abs(res))), len(y)])
         resid_rows[name] = res
-    # what the unsteady model misses, in the same form: (DNS - model) = a rho_f/rho* - b/St
-    y_m = np.array([w["run"].Vc_over_Vt - w["vc_full"] for w in sel])
+    # what the model of limits misses, in the same form: (DNS - model) = a rho_f/rho* - b/St
+    y_m = np.array([w["run"].Vc_over_Vt - w[f"vc_{LIMITS_VARIANT}"] for w in sel])
     X = np.array([FIT_FORMS["A rho_f/rho* - B/St"](w) for w in sel])
     coef_m, *_ = np.linalg.lstsq(X, y_m, rcond=None)
     res_m = y_m - X @ coef_m
-    summary.append(["unsteady model's miss, DNS - model = a rho_f/rho* - b/St",
+    summary.append([f"'{LIMITS_VARIANT}' model's miss, DNS - model = a rho_f/rho* - b/St",
                     float(coef_m[0]), float(coef_m[1]), math.nan,
                     float(np.sqrt(np.mean(res_m**2))), float(np.max(np.abs(res_m))), len(y)])
     ctx.metric("model_miss_a", float(coef_m[0]))
     ctx.metric("model_miss_b", float(coef_m[1]))
-    ctx.note(f"what the unsteady model misses: DNS - model = {coef_m[0]:+.3f} rho_f/rho* "
+    ctx.note(f"what the model of limits ('{LIMITS_VARIANT}') misses: DNS - model = "
+             f"{coef_m[0]:+.3f} rho_f/rho* "
              f"{-coef_m[1]:+.3f}/St (RMS residual {np.sqrt(np.mean(res_m**2)):.4f}); a "
              "negative first coefficient is a fluid-inertia loss beyond the potential-flow "
              f"added mass, of the size of {-2.0 * coef_m[0]:.2f} more added-mass "
@@ -393,7 +416,8 @@ def _fits(ctx, good: list[dict[str, Any]]) -> tuple[float, float] | None:
              "+ 1)))")
     ctx.table("T-DR-4", "Fits of the approach deficit (1 - St_c/St) - V_c/V_t, eta = 0.01, "
               "runs with St >= 2 St_c: coefficients (A, then C or B, then B), RMS and largest "
-              "residual; last row: the same form fitted to what the unsteady model misses",
+              "residual; last row: the same form fitted to what the model of limits ('full') "
+              "misses",
               ["form", "coef 1", "coef 2", "coef 3", "RMS residual", "max |residual|", "runs"],
               summary)
     names = list(FIT_FORMS)
@@ -421,7 +445,7 @@ def _figures(ctx, good: list[dict[str, Any]]) -> None:
     for eta in sorted({w["eta"] for w in good}):
         st_c = float(M.critical_stokes(eta))
         tag = "" if eta == 0.01 else f"_eta{eta:g}"
-        for what, key, dns in (("vc", "vc_full", lambda w: w["run"].Vc_over_Vt),
+        for what, key, dns in (("vc", f"vc_{MODEL_VARIANT}", lambda w: w["run"].Vc_over_Vt),
                                ("e", "e_model", lambda w: w["run"].e)):
             fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
             for ax, ratio in zip(axes, RATIOS, strict=True):
@@ -435,8 +459,11 @@ def _figures(ctx, good: list[dict[str, Any]]) -> None:
                 ax.plot(grid, M.e_RB(grid, st_c), "k--", lw=1, label="1 - St_c/St (e_RB)")
                 ax.plot(st, [w["vc_am"] * (w["contact_seed"] if what == "e" else 1.0)
                              for w in sel], ":", color="tab:purple", label="e_AM")
+                ax.plot(st, [w[f"vc_{LIMITS_VARIANT}"] * (w["contact_seed"] if what == "e"
+                                                          else 1.0) for w in sel],
+                        "-.", color="tab:gray", label="model of limits (full)")
                 ax.plot(st, [w[key] for w in sel], "-", color="tab:orange",
-                        label="unsteady model")
+                        label="unsteady model (measured wall)")
                 ax.plot(st, [dns(w) for w in sel], "o", color="tab:blue", label="DNS")
                 ax.set_xscale("log")
                 ax.set_title(f"rho_p/rho_f = {ratio:g}")

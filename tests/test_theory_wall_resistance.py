@@ -1,0 +1,136 @@
+"""The measured wall resistance (theory/wall_resistance.py) and the approach model that uses
+it (theory.approach, wall = "measured"): the table interpolates as documented, it is the
+solver's own measurement (re-measured here on a grid half as fine), and the model adds
+exactly ``Phi mu u f_JO`` to the far drag at the current speed's Reynolds number."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import theory.approach as approach_module
+from theory.approach import ApproachTerms, Settling, approach
+from theory.wall_resistance import GAPS, PHI, REF_GAP, excess_coefficient
+
+
+def test_the_table_is_well_formed():
+    assert all(a < b for a, b in zip(GAPS, GAPS[1:]))
+    assert GAPS[-1] < REF_GAP
+    res = [r for r, _ in PHI]
+    assert all(a < b for a, b in zip(res, res[1:]))
+    assert all(len(row) == len(GAPS) and all(math.isfinite(p) for p in row) for _, row in PHI)
+
+
+def test_the_table_is_returned_at_its_nodes_and_vanishes_at_the_reference_gap():
+    for re, row in PHI:
+        for h, p in zip(GAPS, row):
+            assert excess_coefficient(h, re) == pytest.approx(p, rel=1e-12)
+        assert excess_coefficient(REF_GAP, re) == 0.0
+        assert excess_coefficient(50.0, re) == 0.0
+        # linear in the gap from the last node to 0 at REF_GAP
+        mid = 0.5 * (GAPS[-1] + REF_GAP)
+        assert excess_coefficient(mid, re) == pytest.approx(0.5 * row[-1], rel=1e-12)
+        # below the first node: its value (the film)
+        assert excess_coefficient(1e-4, re) == row[0]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(1e-3, 10.0), st.floats(0.0, 5000.0))
+def test_interpolation_stays_between_the_neighbouring_nodes(h, re):
+    p = excess_coefficient(h, re)
+    rows = [row for _, row in PHI]
+    lo = min(min(r) for r in rows)
+    hi = max(max(r) for r in rows)
+    assert min(lo, 0.0) <= p <= hi
+    # Re is clamped to the table
+    if re <= PHI[0][0]:
+        assert p == excess_coefficient(h, PHI[0][0])
+    if re >= PHI[-1][0]:
+        assert p == excess_coefficient(h, PHI[-1][0])
+
+
+@pytest.mark.parametrize("h, re", [(0.0, 10.0), (-1.0, 10.0), (math.nan, 10.0),
+                                   (0.1, -1.0), (0.1, math.nan)])
+def test_bad_arguments_are_refused(h, re):
+    with pytest.raises(ValueError, match="excess_coefficient"):
+        excess_coefficient(h, re)
+
+
+def test_the_table_is_the_solvers_measurement_on_another_grid():
+    """The held approach re-measured on the quick scene's grid (15 cells per diameter, 10
+    across eta R, against the table's 30 and 20) at Re ~ 32: within 8 % of the table where
+    the wall's excess is large (0.05-1.5 R; the film's first cells and the far end, where
+    Phi is small or the grids' films differ, are left out)."""
+    from pathlib import Path
+
+    from verification.approach_calibration import SCENE, held_approach
+
+    quick = Path(SCENE).parent / "seed-rebound-quick.toml"
+    r = held_approach(32.0, quick)
+    from verification.approach_calibration import GAPS as CAL_GAPS
+
+    assert CAL_GAPS == GAPS
+    checked = 0
+    for h, p in zip(GAPS, r["phi"]):
+        if 0.05 <= h <= 1.5:
+            assert p == pytest.approx(excess_coefficient(h, r["Re"]), rel=0.08), h
+            checked += 1
+    assert checked >= 8
+
+
+def _settling(ratio: float = 8.0, mu: float = 0.017, v_t: float = 0.34) -> Settling:
+    return Settling(radius=1e-3, rho_p=1000.0 * ratio, rho_f=1000.0, mu=mu, gravity=9.81,
+                    half_width=0.02, release_gap=0.029, eta=0.01, v_t=v_t)
+
+
+def test_measured_needs_the_sum_and_no_film():
+    with pytest.raises(ValueError, match="blend = 'sum'"):
+        ApproachTerms(wall="measured")
+    with pytest.raises(ValueError, match="film = None"):
+        ApproachTerms(wall="measured", blend="sum", film="o-re")
+
+
+@pytest.mark.parametrize("phi, twin", [
+    (0.0, ApproachTerms(wall=None, added_mass=False)),
+    (1.0, ApproachTerms(wall="jeffrey-onishi", blend="sum", added_mass=False)),
+])
+def test_measured_adds_phi_times_jeffrey_onishi_to_the_far_drag(monkeypatch, phi, twin):
+    """With Phi held at 0 the model is the far drag alone; at 1 it is the far drag plus
+    Jeffrey & Onishi's resistance (C_M = 1 in both, so no u^2 term differs)."""
+    monkeypatch.setattr(approach_module, "excess_coefficient", lambda h, re: phi)
+    s = _settling()
+    a = approach(s, ApproachTerms(wall="measured", blend="sum", added_mass=False))
+    b = approach(s, twin)
+    assert a.vc_over_vt == pytest.approx(b.vc_over_vt, rel=1e-9)
+    assert a.kappa == pytest.approx(b.kappa, rel=1e-9)
+
+
+def test_measured_reads_the_current_speeds_reynolds_number(monkeypatch):
+    seen = []
+
+    def record(h, re):
+        seen.append(re)
+        return excess_coefficient(h, re)
+
+    monkeypatch.setattr(approach_module, "excess_coefficient", record)
+    s = _settling()
+    a = approach(s, ApproachTerms(wall="measured", blend="sum"))
+    seen.clear()  # the far-drag scale's search tried other speeds: the final approach alone
+    approach_module._integrate(s, ApproachTerms(wall="measured", blend="sum"), a.kappa)
+    # the largest Re seen is that of the largest speed, the run's V_t (to the integrator's
+    # trial steps)
+    assert max(seen) == pytest.approx(1000.0 * s.v_t * 2e-3 / s.mu, rel=1e-3)
+    assert min(seen) >= 0.0
+
+
+def test_the_measured_wall_slows_a_light_body_more_than_the_limits_do():
+    """At rho_p/rho_f = 8 and Re ~ 40 the measured excess is above Jeffrey & Onishi's
+    resistance from 0.05 R to R and the far drag is below it at those gaps, so the measured
+    model arrives slower than the model of limits (max blend)."""
+    s = _settling()
+    measured = approach(s, ApproachTerms(wall="measured", blend="sum")).vc_over_vt
+    limits = approach(s, ApproachTerms()).vc_over_vt
+    assert measured < limits - 0.02

@@ -1,7 +1,8 @@
 """The measured wall resistance (theory/wall_resistance.py) and the approach model that uses
-it (theory.approach, wall = "measured"): the table interpolates as documented, it is the
-solver's own measurement (re-measured here on a grid half as fine), and the model adds
-exactly ``Phi mu u f_JO`` to the far drag at the current speed's Reynolds number."""
+it (theory.approach, wall = "measured"): the tables interpolate as documented, they are the
+solver's own measurements (the quick grid's row re-measured here to its printed digits, and
+within 8 % of the seed grid's), and the model adds exactly ``Phi mu u f_JO`` to the far drag
+at the current speed's Reynolds number."""
 
 from __future__ import annotations
 
@@ -13,70 +14,83 @@ from hypothesis import strategies as st
 
 import theory.approach as approach_module
 from theory.approach import ApproachTerms, Settling, approach
-from theory.wall_resistance import GAPS, PHI, REF_GAP, excess_coefficient
+from theory.wall_resistance import DEFAULT_TABLE, GAPS, REF_GAP, TABLES, excess_coefficient
+from verification.approach_calibration import GRIDS, RE_TARGETS
 
 
-def test_the_table_is_well_formed():
-    assert all(a < b for a, b in zip(GAPS, GAPS[1:]))
+def test_the_tables_are_well_formed():
+    assert set(TABLES) == set(GRIDS) and DEFAULT_TABLE in TABLES
+    assert all(a < b for a, b in zip(GAPS, GAPS[1:], strict=False))
     assert GAPS[-1] < REF_GAP
-    res = [r for r, _ in PHI]
-    assert all(a < b for a, b in zip(res, res[1:]))
-    assert all(len(row) == len(GAPS) and all(math.isfinite(p) for p in row) for _, row in PHI)
+    for rows in TABLES.values():
+        assert len(rows) == len(RE_TARGETS)
+        res = [r for r, _ in rows]
+        assert all(a < b for a, b in zip(res, res[1:], strict=False))
+        assert all(len(row) == len(GAPS) and all(math.isfinite(p) for p in row)
+                   for _, row in rows)
 
 
-def test_the_table_is_returned_at_its_nodes_and_vanishes_at_the_reference_gap():
-    for re, row in PHI:
-        for h, p in zip(GAPS, row):
-            assert excess_coefficient(h, re) == pytest.approx(p, rel=1e-12)
-        assert excess_coefficient(REF_GAP, re) == 0.0
-        assert excess_coefficient(50.0, re) == 0.0
+@pytest.mark.parametrize("table", sorted(TABLES))
+def test_the_table_is_returned_at_its_nodes_and_vanishes_at_the_reference_gap(table):
+    for re, row in TABLES[table]:
+        for h, p in zip(GAPS, row, strict=True):
+            assert excess_coefficient(h, re, table) == pytest.approx(p, rel=1e-12)
+        assert excess_coefficient(REF_GAP, re, table) == 0.0
+        assert excess_coefficient(50.0, re, table) == 0.0
         # linear in the gap from the last node to 0 at REF_GAP
         mid = 0.5 * (GAPS[-1] + REF_GAP)
-        assert excess_coefficient(mid, re) == pytest.approx(0.5 * row[-1], rel=1e-12)
+        assert excess_coefficient(mid, re, table) == pytest.approx(0.5 * row[-1], rel=1e-12)
         # below the first node: its value (the film)
-        assert excess_coefficient(1e-4, re) == row[0]
+        assert excess_coefficient(1e-4, re, table) == row[0]
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.floats(1e-3, 10.0), st.floats(0.0, 5000.0))
-def test_interpolation_stays_between_the_neighbouring_nodes(h, re):
-    p = excess_coefficient(h, re)
-    rows = [row for _, row in PHI]
-    lo = min(min(r) for r in rows)
-    hi = max(max(r) for r in rows)
+@given(st.floats(1e-3, 10.0), st.floats(0.0, 5000.0), st.sampled_from(sorted(TABLES)))
+def test_interpolation_stays_between_the_neighbouring_nodes(h, re, table):
+    rows = TABLES[table]
+    p = excess_coefficient(h, re, table)
+    lo = min(min(r) for _, r in rows)
+    hi = max(max(r) for _, r in rows)
     assert min(lo, 0.0) <= p <= hi
     # Re is clamped to the table
-    if re <= PHI[0][0]:
-        assert p == excess_coefficient(h, PHI[0][0])
-    if re >= PHI[-1][0]:
-        assert p == excess_coefficient(h, PHI[-1][0])
+    if re <= rows[0][0]:
+        assert p == excess_coefficient(h, rows[0][0], table)
+    if re >= rows[-1][0]:
+        assert p == excess_coefficient(h, rows[-1][0], table)
 
 
-@pytest.mark.parametrize("h, re", [(0.0, 10.0), (-1.0, 10.0), (math.nan, 10.0),
-                                   (0.1, -1.0), (0.1, math.nan)])
-def test_bad_arguments_are_refused(h, re):
+@pytest.mark.parametrize("h, re, table", [(0.0, 10.0, DEFAULT_TABLE), (-1.0, 10.0, DEFAULT_TABLE),
+                                          (math.nan, 10.0, DEFAULT_TABLE),
+                                          (0.1, -1.0, DEFAULT_TABLE),
+                                          (0.1, math.nan, DEFAULT_TABLE),
+                                          (0.1, 10.0, "seed-eta0.05")])
+def test_bad_arguments_are_refused(h, re, table):
     with pytest.raises(ValueError, match="excess_coefficient"):
-        excess_coefficient(h, re)
+        excess_coefficient(h, re, table)
 
 
-def test_the_table_is_the_solvers_measurement_on_another_grid():
-    """The held approach re-measured on the quick scene's grid (15 cells per diameter, 10
-    across eta R, against the table's 30 and 20) at Re ~ 32: within 8 % of the table where
-    the wall's excess is large (0.05-1.5 R; the film's first cells and the far end, where
-    Phi is small or the grids' films differ, are left out)."""
-    from pathlib import Path
+@pytest.fixture(scope="module")
+def quick_row():
+    """The held approach of the quick table's fourth row, measured again (4 s)."""
+    from verification.approach_calibration import _experiment
 
-    from verification.approach_calibration import SCENE, held_approach
+    return _experiment(("quick-eta0.01", RE_TARGETS[3]))
 
-    quick = Path(SCENE).parent / "seed-rebound-quick.toml"
-    r = held_approach(32.0, quick)
-    from verification.approach_calibration import GAPS as CAL_GAPS
 
-    assert CAL_GAPS == GAPS
+def test_the_quick_table_is_the_solvers_measurement(quick_row):
+    re, row = TABLES["quick-eta0.01"][3]
+    assert quick_row["Re"] == pytest.approx(re, rel=5e-4)  # printed to 4 digits
+    assert quick_row["phi"] == pytest.approx(row, abs=5.1e-5)  # printed to 4 decimals
+
+
+def test_the_grids_tables_agree_where_the_walls_excess_is_large(quick_row):
+    """The quick grid's measurement (15 cells per diameter, 10 across eta R) against the seed
+    grid's table (30 and 20) at the same Re ~ 32: within 8 % at 0.05-1.5 R, where the excess
+    is large; the film's first cells, where the grids' films differ, are left out."""
     checked = 0
-    for h, p in zip(GAPS, r["phi"]):
+    for h, p in zip(GAPS, quick_row["phi"], strict=True):
         if 0.05 <= h <= 1.5:
-            assert p == pytest.approx(excess_coefficient(h, r["Re"]), rel=0.08), h
+            assert p == pytest.approx(excess_coefficient(h, quick_row["Re"]), rel=0.08), h
             checked += 1
     assert checked >= 8
 
@@ -86,7 +100,9 @@ def _settling(ratio: float = 8.0, mu: float = 0.017, v_t: float = 0.34) -> Settl
                     half_width=0.02, release_gap=0.029, eta=0.01, v_t=v_t)
 
 
-def test_measured_needs_the_sum_and_no_film():
+def test_measured_needs_the_sum_no_film_and_a_known_table():
+    with pytest.raises(ValueError, match="wall_table"):
+        ApproachTerms(wall="measured", blend="sum", wall_table="seed-eta0.05")
     with pytest.raises(ValueError, match="blend = 'sum'"):
         ApproachTerms(wall="measured")
     with pytest.raises(ValueError, match="film = None"):
@@ -100,7 +116,7 @@ def test_measured_needs_the_sum_and_no_film():
 def test_measured_adds_phi_times_jeffrey_onishi_to_the_far_drag(monkeypatch, phi, twin):
     """With Phi held at 0 the model is the far drag alone; at 1 it is the far drag plus
     Jeffrey & Onishi's resistance (C_M = 1 in both, so no u^2 term differs)."""
-    monkeypatch.setattr(approach_module, "excess_coefficient", lambda h, re: phi)
+    monkeypatch.setattr(approach_module, "excess_coefficient", lambda h, re, table: phi)
     s = _settling()
     a = approach(s, ApproachTerms(wall="measured", blend="sum", added_mass=False))
     b = approach(s, twin)
@@ -111,9 +127,9 @@ def test_measured_adds_phi_times_jeffrey_onishi_to_the_far_drag(monkeypatch, phi
 def test_measured_reads_the_current_speeds_reynolds_number(monkeypatch):
     seen = []
 
-    def record(h, re):
+    def record(h, re, table):
         seen.append(re)
-        return excess_coefficient(h, re)
+        return excess_coefficient(h, re, table)
 
     monkeypatch.setattr(approach_module, "excess_coefficient", record)
     s = _settling()

@@ -32,7 +32,8 @@ speed toward the wall, ``zeta`` the gap, ``d zeta/dt = -u``:
 * ``wall = "measured"``: the wall's quasi-steady resistance at the body's Reynolds number
   as the solver measures it at constant speed (:mod:`theory.wall_resistance`): ``F_far +
   Phi(zeta/R, Re_u) mu u f_JO(zeta/R)`` with ``Re_u = rho_f u D/mu`` the current speed's
-  (needs ``blend = "sum"``). Measured at constant speed, it contains potential flow's
+  (needs ``blend = "sum"``; ``wall_table`` the grid the table was measured on). Measured at
+  constant speed, it contains potential flow's
   ``(1/2) m_a' u^2`` (dropped from the balance then, not counted twice) but not the
   acceleration reaction, which the mass ``m + m_a(zeta)`` keeps. It is a measured input,
   not a limit, and it is not taken from a rebound: the held approaches never reach the wall.
@@ -106,7 +107,7 @@ from theory.added_mass import coefficient_at, slope_at
 from theory.drag import drag_force, faxen_lambda
 from theory.lubrication import FORCES, LUBRICATION_FORMS
 from theory.validation import check_choice
-from theory.wall_resistance import excess_coefficient
+from theory.wall_resistance import DEFAULT_TABLE, TABLES, excess_coefficient
 
 DRAG_MODES = ("explicit", "balanced")
 WALL_FORMS = (*LUBRICATION_FORMS, "measured")
@@ -161,12 +162,14 @@ class ApproachTerms:
     added_mass: bool = True
     blend: str = "max"
     film: str | None = None  # the squeeze film's inertia beyond potential flow (docstring)
+    wall_table: str = DEFAULT_TABLE  # wall = "measured": the grid its table was measured on
 
     def __post_init__(self) -> None:
         check_choice("drag", self.drag, DRAG_MODES)
         if self.wall is not None:
             check_choice("wall", self.wall, WALL_FORMS)
         check_choice("blend", self.blend, BLENDS)
+        check_choice("wall_table", self.wall_table, tuple(TABLES))
         if self.wall == "measured" and (self.blend != "sum" or self.film is not None):
             raise ValueError("ApproachTerms.wall = 'measured' is the excess over the far "
                              "drag at constant speed, film and potential-flow u^2 included: "
@@ -183,7 +186,7 @@ class ApproachTerms:
     def label(self) -> str:
         parts = ["far drag and weight" if self.drag == "explicit" else "drag = weight",
                  {"jeffrey-onishi": "Jeffrey & Onishi", "leading": "leading-order film",
-                  "measured": "measured wall excess (theory.wall_resistance)",
+                  "measured": f"measured wall excess ({self.wall_table})",
                   None: "no wall resistance"}[self.wall],
                  "wall added mass" if self.added_mass else "C_M = 1"]
         if self.film is not None:
@@ -250,7 +253,7 @@ def _integrate(s: Settling, terms: ApproachTerms, kappa: float) -> Approach:
         h = max(zeta, cut) / R
         f_visc = s.mu * u * f_wall(h) if f_wall is not None else 0.0
         if measured:  # the measured excess over the far drag, in units of f_JO
-            f_visc *= excess_coefficient(h, re_per_speed * max(u, 0.0))
+            f_visc *= excess_coefficient(h, re_per_speed * max(u, 0.0), terms.wall_table)
         if explicit:
             f_far = kappa * drag_force(max(u, 0.0), R, s.rho_f, s.mu, s.half_width)
             drive = weight - _blend(terms.blend, f_far, f_visc, s.mu * u * lam_far)

@@ -21,8 +21,12 @@ an experiment that is not a rebound:
   includes potential flow's ``-(1/2) m_a' u^2`` (present at constant speed) and the wake's
   share.
 
-``python -m verification.approach_calibration`` runs the experiments (one process per core,
-about a minute each) and prints the table that ``theory/wall_resistance.py`` holds.
+``python -m verification.approach_calibration [GRID ...]`` runs the experiments (one process
+per core; about a minute each on the seed's grids, seconds on the quick one) and prints the
+tables that ``theory/wall_resistance.py`` holds, one per rebound grid (:data:`GRIDS`): the
+resistance a grid resolves at 0.1-0.5 R differs by 4-6 % between the seed's grids for
+``eta = 0.01`` and ``0.1`` (measured at Re 2.9), enough to move a model's ``V_c/V_t`` by
+0.01-0.02, so a case compares its DNS with the table of its own grid.
 Nothing here is fitted to a rebound: the held approaches never touch the wall.
 """
 
@@ -36,7 +40,14 @@ from pathlib import Path
 
 import numpy as np
 
-SCENE = Path(__file__).resolve().parents[1] / "scenes" / "seed-rebound.toml"
+SCENES = Path(__file__).resolve().parents[1] / "scenes"
+SCENE = SCENES / "seed-rebound.toml"
+# the grids a table is measured on: the rebound grids of the cases that use it (scene file,
+# contact cut-off eta; the grid is built from both), so that a model using the table and a
+# DNS on that grid share the discretization of the wall's resistance
+GRIDS = {"seed-eta0.01": ("seed-rebound.toml", 0.01),
+         "seed-eta0.1": ("seed-rebound.toml", 0.1),
+         "quick-eta0.01": ("seed-rebound-quick.toml", 0.01)}
 RE_TARGETS = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 700.0)
 HOLD_GAP = 8.0  # gap (in R) where the speed is frozen
 REF_GAP = 6.0  # gap (in R) of the reference force F(zeta_ref), past the switch's transient
@@ -45,7 +56,7 @@ GAPS = (0.012, 0.015, 0.02, 0.03, 0.05, 0.07, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0
         3.0, 4.0)
 
 
-def held_approach(re_target: float, scene_path: Path = SCENE) -> dict:
+def held_approach(re_target: float, scene_path: Path = SCENE, eta: float = 0.01) -> dict:
     """One experiment: ``{"Re", "u", "mu", "phi"}`` (``phi`` at :data:`GAPS`)."""
     from core.scene import load_scene
     from core.simulation import Simulation
@@ -53,7 +64,7 @@ def held_approach(re_target: float, scene_path: Path = SCENE) -> dict:
 
     # no time limit: the slowest fall (Re 1) takes several seconds of simulated time
     scene = load_scene(scene_path).with_overrides(**{"fluid.target_stokes": re_target,
-                                                     "run.t_end": 1e3})
+                                                     "run.t_end": 1e3, "contact.eta": eta})
     sim = Simulation.from_scene(scene)
     R = scene.body.radius
     y_wall = scene.domain.y_min
@@ -82,17 +93,30 @@ def held_approach(re_target: float, scene_path: Path = SCENE) -> dict:
     return {"Re": rho * u * 2.0 * R / mu, "u": u, "mu": mu, "phi": phi}
 
 
-def main() -> int:
+def _experiment(task: tuple[str, float]) -> dict:
+    name, re_target = task
+    scene, eta = GRIDS[name]
+    return held_approach(re_target, SCENES / scene, eta)
+
+
+def main(argv: list[str] | None = None) -> int:
+    names = (argv if argv is not None else sys.argv[1:]) or list(GRIDS)
+    unknown = [n for n in names if n not in GRIDS]
+    if unknown:
+        print(f"unknown grid(s) {unknown}; choose from {list(GRIDS)}", file=sys.stderr)
+        return 2
+    tasks = [(n, r) for n in names for r in RE_TARGETS]
     with ProcessPoolExecutor(max_workers=2) as pool:
-        rows = list(pool.map(held_approach, RE_TARGETS))
-    print(f"# Phi(zeta/R, Re) = (F - F({REF_GAP:g} R)) / (mu u f_JO); held from {HOLD_GAP:g} R "
-          f"on {SCENE.name}")
+        rows = list(pool.map(_experiment, tasks))
+    print(f"# Phi(zeta/R, Re) = (F - F({REF_GAP:g} R)) / (mu u f_JO); held from {HOLD_GAP:g} R")
     print(f"GAPS = {GAPS!r}")
-    print("PHI = (")
-    for r in rows:
-        print(f"    ({r['Re']:.4g}, ({', '.join(f'{p:.4f}' for p in r['phi'])})),"
-              f"  # u = {r['u']:.4g} m/s, mu = {r['mu']:.4g} Pa s")
-    print(")")
+    for name in names:
+        print(f"{name!r}: (")
+        for (n, _), r in zip(tasks, rows, strict=True):
+            if n == name:
+                print(f"    # u = {r['u']:.4g} m/s, mu = {r['mu']:.4g} Pa s")
+                print(f"    ({r['Re']:.4g}, ({', '.join(f'{p:.4f}' for p in r['phi'])})),")
+        print("),")
     return 0 if all(all(math.isfinite(p) for p in r["phi"]) for r in rows) else 1
 
 

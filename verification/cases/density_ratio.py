@@ -32,13 +32,15 @@ References.
     ``theory.approach``) and closes little of that (0.087 -> 0.083).
   - ``measured``, the model of the criterion: the far drag plus the wall's quasi-steady
     excess resistance at the current speed's Reynolds number as the solver measures it
-    with the disc held at constant speed from 8 R to the wall (``theory.wall_resistance``,
-    ``verification/approach_calibration.py``: no rebound, no contact in it), and the
-    wall's added mass in the inertia (its ``u^2`` term is in the measured force). What the
-    limits miss is the wall's resistance at gaps of 0.3-3 R and Reynolds numbers of
-    10-900, 1.2 to 13 times Jeffrey & Onishi's there; with it, what is left between the
-    model and the rebound DNS is what a quasi-steady resistance and potential flow's
-    acceleration reaction leave out (the history force, the wake's own unsteadiness).
+    with the disc held at constant speed from 8 R to the wall, on the run's own grid (the
+    seed's for each cut-off in the full tier, the quick scene's in the quick tier:
+    ``theory.wall_resistance``, ``verification/approach_calibration.py``; no rebound, no
+    contact in it), and the wall's added mass in the inertia (its ``u^2`` term is in the
+    measured force). What the limits miss is the wall's resistance at gaps of 0.3-3 R
+    and Reynolds numbers of 10-900, 1.2 to 13 times Jeffrey & Onishi's there; with it,
+    what is left between the model and the rebound DNS is what a quasi-steady resistance
+    and potential flow's acceleration reaction leave out (the history force, the wake's
+    own unsteadiness).
 
   ``e`` from the ``measured`` model times the seed's contact part with the measured
   ``t_c``.
@@ -54,9 +56,8 @@ Checks (issue 16's restatement of the rigid-contact criterion; ``rebound-st-swee
   ``St >= 10 St_c``) at density ratio 80 is at most a fifth of that at 8, in magnitude.
 * ``model_max_dev_vc``: the unsteady model's (``measured``) ``|V_c/V_t - DNS|`` <= 0.02 over
   every rigid run with ``St >= 2 St_c`` at all three density ratios (a criterion of the full
-  tier, where the film is resolved as the seed resolves it and as the wall resistance was
-  measured; reported in the quick tier, whose coarser grid resolves less of the film than
-  the measurement's); ``limits_model_max_dev_vc`` the same for ``full``, reported.
+  tier, where the film is resolved as the seed resolves it; reported in the quick tier);
+  ``limits_model_max_dev_vc`` the same for ``full``, reported.
 
 Fit (reported): the approach deficit against the fluid's share of the inertia and the
 viscous time scale, ``deficit = A rho_f/rho* - B/St`` (and with an ``ln Re`` term), least
@@ -68,6 +69,7 @@ squares over the runs with ``St >= 2 St_c``, with every residual. Figures: ``V_c
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -102,6 +104,7 @@ PARAMS = {
 QUASI_STEADY_TOL, QUASI_STEADY_MIN = 0.03, 4.0  # |dev| <= 0.03 for St >= 4 St_c
 UPPER_BOUND_TOL, UPPER_BOUND_MIN = 0.02, 3.0  # e <= e_RB + 0.02 for St >= 3 St_c
 DEFICIT_MIN, DEFICIT_FACTOR = 10.0, 5.0  # mean over St >= 10 St_c; 80's <= 8's / 5
+GRID_OF_BASE = {"quick": "quick", "full": "seed"}  # the tier's grid, as the tables name it
 MODEL_TOL, MODEL_MIN = 0.02, 2.0  # |model - DNS| <= 0.02 for St >= 2 St_c
 REGIME_TOL = 0.03  # the regime map: |V_c/V_t - (1 - St_c/St)| within this
 
@@ -130,8 +133,8 @@ VARIANT_TEXT = ("'seed' the seed's model from the release height (leading-order 
                 "squeeze film's O(Re) inertia (the parabolic profile: 6/5 of the wall's "
                 "added mass, theory.approach); 'measured' the far drag plus the wall's "
                 "quasi-steady excess as the solver measures it at constant speed and at the "
-                "current Reynolds number (theory.wall_resistance, no rebound in it), with "
-                "the wall's added mass")
+                "current Reynolds number on the run's own grid (theory.wall_resistance, no "
+                "rebound in it), with the wall's added mass")
 
 
 @register("density-ratio",
@@ -151,6 +154,8 @@ def run(ctx):
               for ratio, ks in sorted(by_ratio.items()) for k in ks]
     runs = RS.runs_of(scenes, ctx, "density-ratio")
     rows = [_analyse(s, r) for s, r in zip(scenes, runs, strict=True)]
+    for w in rows:  # the wall table measured on this run's grid (theory.wall_resistance)
+        w["table"] = f"{GRID_OF_BASE[p['base']]}-eta{w['eta']:g}"
     _add_models(ctx, rows)
     good = [w for w in rows if w["ok"]]
     for w in rows:
@@ -197,7 +202,10 @@ def _analyse(scene: Any, r: RS.Run) -> dict[str, Any]:
 
 def model_point(task: dict[str, Any]) -> dict[str, Any]:
     """One model approach (a sweep runner: module level, JSON in and out)."""
-    a = approach(Settling(**task["settling"]), VARIANTS[task["variant"]])
+    terms = VARIANTS[task["variant"]]
+    if terms.wall == "measured":  # the table of the run's own grid
+        terms = replace(terms, wall_table=task["table"])
+    a = approach(Settling(**task["settling"]), terms)
     return {"status": "finished", "vc_over_vt": a.vc_over_vt, "kappa": a.kappa,
             "v_max": a.v_max, "gap_at_v_max": a.gap_at_v_max, "stopped": a.stopped}
 
@@ -210,7 +218,7 @@ def _add_models(ctx, rows: list[dict[str, Any]]) -> None:
     from verification import sweep
 
     good = [w for w in rows if w["ok"]]
-    tasks = [{"settling": asdict(w["settling"]), "variant": name}
+    tasks = [{"settling": asdict(w["settling"]), "variant": name, "table": w["table"]}
              for w in good for name in VARIANTS]
     res = sweep.run_sweep(tasks, runner=model_point, desc="density-ratio models",
                           progress=bool(getattr(ctx, "progress", False)))

@@ -2,22 +2,24 @@
 
 ``theory.approach``'s wall terms are limits: Jeffrey & Onishi's Stokes resistance, potential
 flow's added mass, and a far drag. Between them, at gaps of a few radii and Reynolds numbers
-of 1-500, none holds: the disc held at its speed on the way to the wall feels 1.8 times its
+of 1-900, none holds: the disc held at its speed on the way to the wall feels 1.8 times its
 far drag at a gap of one radius on the quick grid, where the largest of the limits gives 1.0
 and their sum 1.8 only there (issue 16's diagnostic). No published resistance covers a
 cylinder approaching a wall at these Reynolds numbers, so the suite measures one, once, with
 an experiment that is not a rebound:
 
-* the seed's scene (``scenes/seed-rebound.toml``, 30 cells per diameter, 20 across ``eta R``)
-  at density ratio 8 with the viscosity set by ``target_stokes = Re_target`` (at ratio 8 the
-  Reynolds number ``rho_f V_t D/mu`` is about St), released at rest from 90 R;
+* a rebound scene and its grid (:data:`GRIDS`: the seed's, 30 cells per diameter and 20
+  across ``eta R``, released from 90 R; or the quick scene's, from 30 R) at density ratio 8
+  with the viscosity set by ``target_stokes = Re_target`` (at ratio 8 the Reynolds number
+  ``rho_f V_t D/mu`` is about St), released at rest;
 * at a gap of :data:`HOLD_GAP` R the body's speed ``u`` is frozen and it is moved at that
   speed to the wall (prescribed motion): the wake is the one of the free fall, the speed
   does not change, and the force is the quasi-steady one;
 * ``Phi(zeta, Re) = (F(zeta) - F(zeta_ref)) / (mu u f(zeta/R))``: the excess of the force
   over its value at :data:`REF_GAP` R in units of Jeffrey & Onishi's resistance ``f`` at the
-  same gap and speed, ``Re = rho_f u D / mu`` the held speed's Reynolds number. ``Phi -> 1``
-  in the film (the grid resolves Jeffrey & Onishi's force there), ``Phi -> 0`` far away; it
+  same gap and speed, ``Re = rho_f u D / mu`` the held speed's Reynolds number. ``Phi`` is
+  near 1 in a film the grid resolves (less where the gap is a few cells: the grid's share of
+  Jeffrey & Onishi's force at that speed), ``Phi -> 0`` far away; it
   includes potential flow's ``-(1/2) m_a' u^2`` (present at constant speed) and the wake's
   share.
 

@@ -36,8 +36,9 @@ References.
     seed's for each cut-off in the full tier, the quick scene's in the quick tier:
     ``theory.wall_resistance``, ``verification/approach_calibration.py``; no rebound, no
     contact in it), and the wall's added mass in the inertia (its ``u^2`` term is in the
-    measured force). What the limits miss is the wall's resistance at gaps of 0.3-3 R
-    and Reynolds numbers of 10-900, 1.2 to 13 times Jeffrey & Onishi's there; with it,
+    measured force). What the limits miss is the wall's inertial resistance at gaps of
+    0.1-1 R: the measured excess is 0.95-1.25 times Jeffrey & Onishi's there at Re 32 and
+    up to 13 times at Re 861 (on the seed's grid, eta = 0.01); with it,
     what is left between the model and the rebound DNS is what a quasi-steady resistance
     and potential flow's acceleration reaction leave out (the history force, the wake's
     own unsteadiness).

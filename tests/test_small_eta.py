@@ -67,3 +67,14 @@ def test_the_tag_names_the_cut_off():
     assert S._tag(6.3e-4) == "6p3e-4"
     assert S._tag(1e-4) == "1e-4"
     assert S._tag(0.01) == "1e-2"
+
+
+def test_the_joined_fit_takes_the_resolved_points_down_to_the_limit_and_corrected_below():
+    # keys as _stc_table builds them; the values stand for the estimates
+    est = {("resolved", 0.1): "r0.1", ("resolved", 0.01): "r0.01",
+           ("resolved", S.RESOLVED_MIN_ETA): "r-limit", ("resolved", 0.003): "r0.003",
+           ("corrected", 0.01): "c0.01", ("corrected", 0.003): "c0.003",
+           ("corrected", S.EXPERIMENTS_ETA): "c6.3e-4"}
+    assert S.joined_estimates(est) == {0.1: "r0.1", 0.01: "r0.01",
+                                       S.RESOLVED_MIN_ETA: "r-limit", 0.003: "c0.003",
+                                       S.EXPERIMENTS_ETA: "c6.3e-4"}

@@ -156,6 +156,14 @@ def _resolved_runs(ctx) -> list[RS.Run]:
                          desc="small-eta (eta-refinement's resolved runs)")
 
 
+def joined_estimates(est: dict[tuple[str, float], Any]) -> dict[float, Any]:
+    """One estimate per eta for the joined fit: the resolved grid's at ``eta >=
+    RESOLVED_MIN_ETA`` and the corrected grid's below it (at an eta both ran, 0.01, the
+    resolved one: the reference; a resolved run below the limit is not used)."""
+    return {eta: s for (kind, eta), s in est.items()
+            if (kind == "resolved") == (eta >= RESOLVED_MIN_ETA)}
+
+
 def _stc_table(ctx, p, stc_runs, resolved
                ) -> tuple[dict[tuple[str, float], RS.StcEstimate], RS.PowerFit]:
     est: dict[tuple[str, float], RS.StcEstimate] = {}
@@ -179,8 +187,7 @@ def _stc_table(ctx, p, stc_runs, resolved
               ["grid", "eta", "runs", "alpha min", "alpha max", "no rebound at St <=",
                "rebound at St >=", "St_c (V_c/V_t fit)", "stderr", "points", "St_c model",
                "fit / model", "ODE threshold"], rows)
-    joined = {eta: s for (kind, eta), s in est.items()
-              if (kind == "resolved") == (eta >= RESOLVED_MIN_ETA)}
+    joined = joined_estimates(est)
     etas = sorted(joined, reverse=True)
     fit = RS.fit_power_law(etas, [joined[e].vc_fit.st_c for e in etas])
     own = RS.fit_power_law(p["etas"], [est[("corrected", float(e))].vc_fit.st_c

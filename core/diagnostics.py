@@ -18,10 +18,13 @@ one:
 
 - ``e`` (with ``minus_Vr_over_Vc`` and ``tc_Vt_over_D``) is a number only when the run
   measured it: a finished run whose contact ended (``e = -V_r/V_t``), or a finished run that
-  settled without contact (``e = 0``: the seed's "no rebound"). Anything else (no contact
-  yet, still in contact, a limit or an interrupt before the stop condition, a failure) gives
-  NaN (``null`` in ``results.json``). ``e_reason`` says which.
-- ``Vc_over_Vt`` is a number with a contact onset, 0 for a settled run, NaN otherwise.
+  settled without contact (``e = 0``: the seed's "no rebound") or at rest in a contact that
+  never ended (``"settled"`` with an onset, over-damped: ``e = 0``, ``-V_r/V_c = 0``, no
+  ``t_c``). Anything else (no contact yet, still in contact, a limit or an interrupt before
+  the stop condition, a failure) gives NaN (``null`` in ``results.json``). ``e_reason`` says
+  which.
+- ``Vc_over_Vt`` is a number with a contact onset (a run settled in contact too), 0 for a
+  run settled without contact, NaN otherwise.
 - ``V_t`` (and ``Re``, ``St``) is NaN without contact when the fastest sample is the last one
   and there is no plateau: the body was still accelerating, it has no terminal velocity
   yet. ``V_t_reason`` says how ``V_t`` was taken.
@@ -99,6 +102,12 @@ def derived_results(series: dict[str, np.ndarray], events: list, *, radius: floa
     if onset is None:
         out["e"] = 0.0 if math.isfinite(vt) else math.nan  # no contact: no rebound
         out["Vc_over_Vt"] = 0.0 if math.isfinite(vt) else math.nan
+    elif end is None and status == "finished" and message == "settled":
+        # at rest in a contact that never ended (over-damped): no rebound, e = 0 and
+        # -V_r/V_c = 0 (as the ODE model's); V_c/V_t measured; no contact time (endless)
+        out["Vc_over_Vt"] = out["V_c"] / vt if math.isfinite(vt) else math.nan
+        out["e"] = out["minus_Vr_over_Vc"] = 0.0
+        out["tc_Vt_over_D"] = math.nan
     else:
         out["Vc_over_Vt"] = out["V_c"] / vt if math.isfinite(vt) else math.nan
         out["e"] = -out["V_r"] / vt if (end is not None and math.isfinite(vt)) else math.nan
@@ -145,8 +154,11 @@ def _e_reason(status: str, message: str, onset: bool, end: bool, has_contact: bo
         return "no contact model: there is no rebound to measure"
     stop = f"{status}: {message} at t = {t_stop:.4g} s" if message else status
     if status == "finished" and message == "settled":
+        where = "in contact" if onset else "without contact"
         if not vt_known:
-            return "settled without contact, but no terminal velocity was measured"
+            return f"settled {where}, but no terminal velocity was measured"
+        if onset:
+            return "settled in contact, the body never left the wall: no rebound (e = 0)"
         return "settled without contact: no rebound (e = 0)"
     if status == "finished" and end:
         if not vt_known:

@@ -23,6 +23,10 @@ run"): ``"finished"`` when the scene's own stop condition was met (``message``: 
 first (``message``: "t_end", "max_steps" or "wall_time_limit"), the kind of the
 ``SimulationError`` for a failure; the command line adds "running" and "interrupted". The
 derived results (``core/diagnostics.py``) give ``e`` only when the run measured it.
+"settled" (``stop = "rebound"``, ``e = 0``) is a body at rest near the wall before any
+contact (below ``settle_fraction`` of its peak speed), or at rest in a contact that never
+ended (an over-damped one: below ``settle_fraction |V_c|`` for the contact's natural time
+``pi sqrt(m/k_n)``, see ``Simulation._rests_in_contact``).
 
 Checkpoints (``save_checkpoint``, ``load_checkpoint``) hold everything a resumed run needs
 to continue bit for bit; :func:`read_checkpoint` refuses a damaged file, one that is not a
@@ -111,7 +115,9 @@ class RunSettings:
     snapshot_times: tuple[float, ...] = ()
     vtk: bool = False
     # a body slower than this fraction of its peak speed near the wall, before any
-    # contact, has settled without contact (no rebound, e = 0)
+    # contact, has settled without contact; one in contact (no end yet) slower than this
+    # fraction of its onset speed V_c for the contact's natural time pi sqrt(m/k_n) has
+    # settled in contact (Simulation._rests_in_contact): both "settled", no rebound, e = 0
     settle_fraction: float = 0.01
 
 
@@ -133,6 +139,7 @@ class Simulation:
     S_int: np.ndarray = field(default_factory=lambda: np.zeros(3))
     dt_prev: float | None = None
     peak_speed: float = 0.0
+    slow_since: float | None = None  # since when a body in contact is at rest (None: not)
     status: str = "running"
     message: str = ""
     wall_time: float = 0.0
@@ -467,11 +474,34 @@ class Simulation:
             if (not ev and self.peak_speed > 0 and -bs.v < st.settle_fraction * self.peak_speed
                     and bs.y - b.radius < b.radius):
                 return "settled"
+            if ev and not ends and self._rests_in_contact(ev[0]):
+                return "settled"
         if st.stop == "steady" and last_F is not None:
             F = float(self.F_h[1]) if b is not None else float(np.max(np.abs(s.v)))
             if abs(F - last_F) <= st.steady_tol * max(abs(F), 1e-300) and s.step > 2:
                 return "steady"
         return None
+
+    def _rests_in_contact(self, onset: ContactEvent) -> bool:
+        """Whether the body, in contact since ``onset`` (no end yet), has come to rest: its
+        speed below ``settle_fraction |V_c|`` continuously for the contact's natural time
+        ``pi/omega_0 = pi sqrt(m/k_n)`` (the undamped spring's half period, the dry contact
+        time ``alpha T_H``). An under-damped rebound is that slow only around its largest
+        compression, for ~``2 settle_fraction/omega_0`` (its deceleration there is ~``omega_0
+        V_c``), before it speeds up to its exit; staying that slow for ``pi/omega_0`` means
+        the motion has died out (an over-damped contact: a film's ``c ~ eta^-3/2`` against a
+        soft spring), and a later exit would be slower than ``settle_fraction |V_c|``: no
+        rebound. Relative to ``V_c``, not the peak speed: a contact reached at ~1 % of V_t
+        is slower than 1 % of the peak speed throughout and rebounds all the same. (A body
+        released at rest in contact, ``V_c = 0``, takes the peak speed.)"""
+        bs, st = self.body_state, self.settings
+        ref = abs(onset.v) or self.peak_speed
+        if not abs(bs.v) < st.settle_fraction * ref:
+            self.slow_since = None
+            return False
+        if self.slow_since is None:
+            self.slow_since = self.state.t
+        return self.state.t - self.slow_since >= math.pi * math.sqrt(self.body.mass / onset.k_n)
 
     # --- running ---------------------------------------------------------------------------
     def run(self, out_dir: str | Path | None = None, progress: bool = True,
@@ -636,6 +666,7 @@ class Simulation:
         d["F_h"], d["S_int"] = self.F_h, self.S_int
         d["dt_prev"] = np.array(np.nan if self.dt_prev is None else self.dt_prev)
         d["peak_speed"], d["wall_time"] = np.array(self.peak_speed), np.array(self.wall_time)
+        d["slow_since"] = np.array(np.nan if self.slow_since is None else self.slow_since)
         for k, v in self.series.items():
             d[f"series_{k}"] = np.asarray(v, dtype=float)
         if self.body_state is not None:
@@ -666,6 +697,7 @@ class Simulation:
             boxes = {c: tuple(int(q) for q in z[f"ibm_box_{c}"])
                      for c in ("u", "v") if f"ibm_box_{c}" in z}
             scalars = float(z["peak_speed"]), float(z["wall_time"])
+            slow = float(z["slow_since"]) if "slow_since" in z else math.nan  # older files
         except (TypeError, ValueError, KeyError) as e:  # JSON or fields of another version
             raise CheckpointError(f"{path}: not a checkpoint of this solver version "
                                   f"({type(e).__name__}: {e}); start afresh without "
@@ -674,6 +706,7 @@ class Simulation:
         self.F_h, self.S_int = np.array(z["F_h"]), np.array(z["S_int"])
         self.dt_prev = None if math.isnan(dtp) else dtp
         self.peak_speed, self.wall_time = scalars
+        self.slow_since = None if math.isnan(slow) else slow
         self.series = series
         if body_state is not None:
             self.body_state = body_state

@@ -66,6 +66,8 @@ END = SimpleNamespace(kind="end", t=0.95, v=0.3, k_n=1.0, t_h=0.0)
     ("finished", "rebound", [ONSET, END], 0.3, "measured: e = -V_r/V_t"),
     ("finished", "t_end", [ONSET, END], 0.3, "measured: e = -V_r/V_t"),
     ("finished", "settled", [], 0.0, "settled without contact: no rebound (e = 0)"),
+    ("finished", "settled", [ONSET], 0.0, "settled in contact, the body never left the wall: "
+                                          "no rebound (e = 0)"),
     ("finished", "t_end", [], None, "no contact before the run stopped (finished: t_end at "
                                     "t = 1 s)"),
     ("incomplete", "t_end", [], None, "no contact before the run stopped (incomplete: t_end "
@@ -88,7 +90,11 @@ def test_e_is_a_number_only_when_the_run_measured_it(status, message, events, e,
         assert math.isnan(out.get("minus_Vr_over_Vc", math.nan))
     else:
         assert out["e"] == e
-    # V_c / V_t: measured at the onset, 0 for a settling, NaN without contact otherwise
+    if message == "settled" and events:  # at rest in contact: -V_r/V_c = 0, no t_c
+        assert out["minus_Vr_over_Vc"] == 0.0 and not out["rebounded"]
+        assert math.isnan(out["t_c"]) and math.isnan(out["tc_Vt_over_D"])
+    # V_c / V_t: measured at the onset (a settling in contact too), 0 for a settling without
+    # contact, NaN without contact otherwise
     vcvt = out["Vc_over_Vt"]
     if events:
         assert vcvt == 0.5

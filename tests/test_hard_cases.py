@@ -10,6 +10,8 @@ cases is in ``verification/cases/hard_cases.py``).
   a body released exactly at the cut-off starts it at the first step, also at ``t = 0``.
   Pushed out by the spring, the derived results must not crash (``-V_r/V_c`` is undefined
   for ``V_c = 0``: NaN).
+- An over-damped contact (the hard case ``overdamped-contact``, its quick-tier scene): it
+  ends "settled" in contact, as its evaluation expects, a few natural times after the onset.
 - The wall check fires (kind "wall-reached", the message naming what to change) as soon as
   the surface of the body touches or crosses the wall, and not while the gap is positive.
 - Bad scene files (hypothesis: wrong types, missing keys and tables, unknown keys, zero or
@@ -176,6 +178,27 @@ def test_a_body_pushed_out_of_a_contact_it_started_in_has_derived_results(in_con
     assert [e.kind for e in sim.body.events] == ["onset", "end"]
     assert res["V_c"] == 0.0 and res["V_r"] > 0.0
     assert res["minus_Vr_over_Vc"] is None or math.isnan(res["minus_Vr_over_Vc"])
+
+
+# --- an over-damped contact ---------------------------------------------------------------------
+
+def test_the_over_damped_hard_case_settles_in_contact_as_expected():
+    """Sub-case ``overdamped-contact`` of the quick tier, run as the case runs it (its
+    scene, ``run_probe``, its evaluation): "settled" in contact, e = 0, within
+    SETTLE_MAX_T0 natural times of the onset (about 4 here); the same record cut short
+    by its max_steps (the solver without the stop) is a failure."""
+    from verification.cases import hard_cases as HC
+
+    _, runs = HC._scenes(HC.PARAMS["quick"])
+    scene, ref = runs["overdamped-contact"]
+    assert ref is None and scene.lubrication is not None
+    rec = HC.run_probe({"label": "overdamped-contact", "scene": scene.to_dict()})
+    row = HC._eval_overdamped("overdamped-contact", rec)
+    assert row["ok"] and row["category"] == "stable", row["outcome"]
+    assert row["damping_ratio"] > 2.0 and 1.0 <= row["natural_times"] <= 6.0
+    assert rec["results"]["e"] == 0.0 and rec["results"]["Vc_over_Vt"] > 0.0
+    stuck = {**rec, "status": "incomplete", "message": "max_steps"}
+    assert not HC._eval_overdamped("overdamped-contact", stuck)["ok"]
 
 
 # --- the wall check ------------------------------------------------------------------------------

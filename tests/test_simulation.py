@@ -13,6 +13,10 @@ determinism and the physics of the derived results.
   condition gives "incomplete" with ``e`` None and the reason (no contact yet, in contact,
   the contact ended before ``after_rebound``), and a still-accelerating body has no ``V_t``;
   a rebound and a settling keep their numbers (``e = -V_r/V_t`` and ``e = 0``, bitwise).
+- Settling in contact: an over-damped contact (the corrected film at eta = 1e-4 on the small
+  scene) stops as "settled" (e = 0, V_c/V_t kept) one natural time pi sqrt(m/k_n) after its
+  speed fell below 1 % of V_c, also when resumed at rest; two rebounds (one under-damped by
+  the film, slower than 1 % of V_c at one step) keep their step counts and e bit for bit.
 - Physics (quick seed scene, St = 40, eta = 0.01): the cylinder rebounds, ``0 < e < 1``,
   ``V_c/V_t`` within 0.1 of the closed form ``1 - St_c/St`` with ``St_c = 8/(3 sqrt 2)
   eta^-1/2`` (seed, appendix; 0.53 at St = 40) evaluated at the *measured* St, the gap stays
@@ -395,6 +399,81 @@ def test_a_rebound_and_a_settling_keep_their_numbers(rebound_scene):
     assert res["e"] == 0.0 and res["Vc_over_Vt"] == 0.0
     assert res["e_reason"] == "settled without contact: no rebound (e = 0)"
     assert res["V_t"] == float(np.min(settled.series_arrays()["v"])) < 0
+
+
+def _film_contact(small_scene, alpha: float):
+    """The small scene with the corrected film (verification.rebound_study.corrected_scene,
+    8 cells per diameter) at eta = 1e-4, target St 500: the film brings the disc to its
+    contact at V_c = 0.15 V_t (V_c ~ -0.022 m/s); alpha sets the spring against the film's
+    damping at the cut-off: over-damped at alpha = 1 (damping ratio 2.5), under-damped at
+    0.3 (0.76)."""
+    from verification import rebound_study as RS
+
+    return RS.corrected_scene(RS.st_scene(small_scene, 500.0, 1e-4, alpha), 8.0
+                              ).with_overrides(**{"run.t_end": 1.0, "run.max_steps": 2000})
+
+
+def test_an_over_damped_contact_at_rest_settles_in_contact(small_scene, tmp_path,
+                                                           series_diff):
+    """An over-damped contact never ends: the disc rests in contact, creeping. It stops as
+    "settled" (finished, e = 0, V_c/V_t kept) once its speed stayed below settle_fraction
+    |V_c| for the contact's natural time pi sqrt(m/k_n), a few of them after the onset;
+    before that stop it ran at the contact's step to max_steps (incomplete, e None). A run
+    resumed from a checkpoint taken at rest stops at the same step (the time at rest is in
+    the checkpoint)."""
+    scene = _film_contact(small_scene, 1.0)
+    sim = Simulation.from_scene(scene)
+    res = sim.run(progress=False)
+    assert (res["status"], res["message"]) == ("finished", "settled"), res["e_reason"]
+    onset, = sim.body.events  # one onset, no end
+    assert onset.kind == "onset" and res["contact"] and not res["rebounded"]
+    assert res["e"] == 0.0 and res["minus_Vr_over_Vc"] == 0.0
+    assert res["Vc_over_Vt"] == onset.v / res["V_t"] > 0 and res["V_c"] == onset.v
+    assert res["t_c"] is None and res["tc_Vt_over_D"] is None
+    assert res["e_reason"] == "settled in contact, the body never left the wall: no rebound " \
+                              "(e = 0)"
+    json.dumps(res, allow_nan=False)
+    ser = sim.series_arrays()
+    t0 = math.pi * math.sqrt(sim.body.mass / onset.k_n)
+    after = ser["t"] > onset.t
+    steps_per_t0 = sim.body.contact.steps_per_contact
+    assert int(after.sum()) <= 6 * steps_per_t0  # 160 steps: within 6 natural times
+    # the stop: the speed below 1 % of |V_c| at every step of the last t0, not before it
+    slow = np.abs(ser["v"]) < sim.settings.settle_fraction * abs(onset.v)
+    k = int(np.flatnonzero(after & ~slow)[-1]) + 1  # the first step of the final slow stretch
+    assert slow[k:].all() and ser["t"][k] == sim.slow_since
+    assert t0 <= ser["t"][-1] - ser["t"][k] < t0 + ser["dt"][-1]
+    n = k + 11  # a step at rest (row i is step i + 1), checkpointed there, then resumed
+    leg = Simulation.from_scene(scene.with_overrides(**{"run.max_steps": n,
+                                                        "output.checkpoint_every": n}))
+    assert leg.run(out_dir=tmp_path, progress=False)["message"] == "max_steps"
+    assert leg.slow_since == sim.slow_since
+    resumed = Simulation.from_scene(scene)
+    resumed.load_checkpoint(tmp_path / "checkpoint.npz")
+    again = resumed.run(progress=False)
+    assert (again["message"], again["steps"]) == ("settled", res["steps"])
+    assert not series_diff(resumed.series_arrays(), ser)
+
+
+@pytest.mark.parametrize("alpha, steps, e", [
+    (None, 323, 0.22227441415083965),  # rebound_scene
+    (0.3, 152, 0.006909385320073968)])  # under-damped by the film (damping ratio 0.76)
+def test_an_under_damped_rebound_is_no_settling(small_scene, alpha, steps, e):
+    """The settling in contact leaves every rebound alone, bit for bit: the reference e and
+    step counts were run on the code before it (commit 48c23e4). The damped one has an
+    in-contact sample below settle_fraction |V_c| (at its largest compression): a plain
+    speed test would have stopped it as settled."""
+    scene = small_scene.with_overrides(**{"run.t_end": 2.0}) if alpha is None else \
+        _film_contact(small_scene, alpha)
+    sim = Simulation.from_scene(scene)
+    res = sim.run(progress=False)
+    assert (res["status"], res["message"], res["steps"]) == ("finished", "rebound", steps)
+    assert res["e"] == e and res["rebounded"]
+    if alpha is not None:
+        onset, end = sim.body.events[:2]
+        ser = sim.series_arrays()
+        inside = (ser["t"] > onset.t) & (ser["t"] < end.t)
+        assert np.any(np.abs(ser["v"][inside]) < sim.settings.settle_fraction * abs(onset.v))
 
 
 def test_a_limit_at_the_step_of_the_rebound_counts_as_the_rebound(rebound_scene):

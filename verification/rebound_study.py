@@ -173,10 +173,11 @@ class Run:
     @property
     def ok(self) -> bool:
         """A physical point: the run met its stop condition with a rebound (e measured) or a
-        settling without contact (e = 0). Not a failure, and not a run that a limit or a
-        signal cut short ("incomplete", "interrupted"; "running": no result at all): its
-        e is unknown (NaN), never a "no rebound". A "finished" run at ``t_end`` (a scene
-        with ``stop = "t_end"``) is none either: it has no e, and no study uses one."""
+        settling, without contact or at rest in contact (e = 0). Not a failure, and not a
+        run that a limit or a signal cut short ("incomplete", "interrupted"; "running": no
+        result at all): its e is unknown (NaN), never a "no rebound". A "finished" run at
+        ``t_end`` (a scene with ``stop = "t_end"``) is none either: it has no e, and no
+        study uses one."""
         return self.status == "finished" and self.message in ("rebound", "settled") and \
             math.isfinite(self.St)
 

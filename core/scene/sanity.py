@@ -223,10 +223,10 @@ def _check_lubrication(lub: Lubrication, grid: GridSpec | None, dom: Domain | No
     else:
         warn.append("[lubrication]: experimental: its calibration (the grid's resolved "
                     "share of the film force, measured on the frozen-gap problem) holds for "
-                    "a body at rest, and a corrected rebound's approach is over-damped "
-                    "against the resolved DNS (e up to 0.07 low near St_c on 15 cells per "
-                    "diameter, 0.06 on 30: the coarse-rebound case; scenes/README.md, "
-                    "issue 17)")
+                    "a body at rest; a corrected rebound's e is within 0.0225 of the "
+                    "resolved DNS on 15 cells per diameter, 0.0137 on 21, 0.0107 on 30 "
+                    "(max |e_corr - e_resolved|, report v0.11.0, coarse-rebound; "
+                    "scenes/README.md, issue 17)")
 
 
 def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact | None,

@@ -93,7 +93,8 @@ def resolved_overrides(spec: Any) -> dict[str, Any]:
 
 
 def e_or_zero(r: RS.Run) -> float:
-    """``e`` of a physical point: its measured value, 0 when it settled without rebound."""
+    """``e`` of a physical point: its measured value, 0 when it did not rebound (settled
+    before or in contact)."""
     return float(r.e) if r.rebounded and math.isfinite(r.e) else 0.0
 
 

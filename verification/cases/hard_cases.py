@@ -86,6 +86,15 @@ Sub-cases.
    from it, moves by round-off too). Expected: ``e`` and ``V_t`` move by at most 1e-6
    relative (reproducible to six digits on another CPU or BLAS); measured: how far they
    move. Runs on one machine are bitwise reproducible (``tests/test_determinism.py``).
+8. Over-damped contact (``overdamped-contact``): the corrected film (``[lubrication]``, ``[grid]
+   wall_band = false``, ``verification.rebound_study.corrected_scene``) at ``eta = 1e-4``,
+   target St 500, ``alpha = 1``, released from 3 R in a 6 R x 10 R half domain: the film's
+   damping at the cut-off, ``c ~ eta^-3/2``, is 2.5 times the critical damping of the soft
+   spring, so the contact never ends, the disc comes to rest in it (creeping at the
+   contact's time step). Expected: finished as "settled" (an onset, no end event), ``e = 0``
+   with ``V_c/V_t`` measured, within :data:`SETTLE_MAX_T0` natural times ``pi sqrt(m/k_n)``
+   of the onset (the stop needs one at rest), no NaN, the gap open (a regression, no stop,
+   ends at ``max_steps``).
 
 Tables. T-HARD-1 (sub-case, expectation, outcome, message (shortened), error, wall time,
 steps); T-HARD-2 (density ratios: St, Re, V_t and e with their errors against dt/2, V_t over
@@ -118,6 +127,11 @@ ETA_WARNED = {"contact.eta": 1e-3, "grid.gap_cells": 10}  # accepted, warned (< 
 DROP_MIN = 2.0  # a one-step dt drop by more than this is abrupt (the driver shrinks by ~1.1-1.5)
 EPS_STEP = 1e-16  # round-off injected per step on another machine (relative, ~eps/2)
 SERIES_COLUMNS = ("t", "y", "v", "gap", "Fy", "F_contact", "dt", "cfl")
+# sub-case 8: the over-damped contact must stop within this many pi sqrt(m/k_n) of its onset
+SETTLE_MAX_T0 = 10.0
+OVERDAMPED = {"domain.x_max": 0.006, "domain.y_max": 0.01, "body.y": 0.003,
+              "fluid.target_stokes": 500.0, "contact.eta": 1e-4, "contact.alpha": 1.0,
+              "run.max_steps": 5000}
 
 PARAMS = {
     "quick": {
@@ -126,6 +140,7 @@ PARAMS = {
         "contact_domain": {"domain.x_max": 0.006, "domain.y_max": 0.006},
         "ratios": [8.0, 2.0, 1.5, 1.2, 1.05],
         "roundoff_on": ["rho-8"],
+        "overdamped_cells_per_diameter": 15.0,
         "workers": 2,
     },
     "full": {
@@ -139,6 +154,7 @@ PARAMS = {
                            "grid.x_gap_cells_per_radius": 100},
         "ratios": [8.0, 2.0, 1.5, 1.2, 1.1, 1.05],
         "roundoff_on": ["rho-8", "re-500"],
+        "overdamped_cells_per_diameter": 30.0,
         "workers": 2,
     },
 }
@@ -344,6 +360,10 @@ def _scenes(p: dict[str, Any]):
         **cd, **{"body.y": y_min + R + 0.5 * eta * R, "run.t_end": 2e-4}), None)
     runs["released-at-cutoff"] = (base.with_overrides(
         **cd, **{"body.y": y_min + (1.0 + eta) * R, "run.t_end": 5e-4}), None)
+    from verification.rebound_study import corrected_scene
+
+    runs["overdamped-contact"] = (corrected_scene(quick.with_overrides(**OVERDAMPED),
+                                                  p["overdamped_cells_per_diameter"]), None)
     for sid in p["roundoff_on"]:
         s = runs[sid][0]
         for sign in (+1, -1):
@@ -624,6 +644,46 @@ def _eval_release(sid, rec, at_cutoff: bool) -> dict[str, Any]:
     return _row(sid, exp, outcome, True, "stable", rec["message"], error, rec, **extra)
 
 
+def _eval_overdamped(sid, rec) -> dict[str, Any]:
+    exp = (f'finished "settled" in contact (onset, no end; damping ratio > 1), e = 0, within '
+           f"{SETTLE_MAX_T0:g} pi sqrt(m/k_n) of the onset; no NaN, gap open")
+    fail = _basic_failure(rec)
+    if fail:
+        return _row(sid, exp, f"FAILED: {fail}", False, "failed", _short(fail), "n/a", rec)
+    res = rec.get("results") or {}
+    onset = next((e for e in rec["events"] if e["kind"] == "onset"), None)
+    ends = [e for e in rec["events"] if e["kind"] == "end"]
+    m = rec["mass"]
+    t0 = math.pi * math.sqrt(m / onset["k_n"]) if onset and onset["k_n"] > 0 else math.nan
+    c = (res.get("film") or {}).get("damping_at_cutoff") or math.nan
+    zeta = c / (2.0 * math.sqrt(onset["k_n"] * m)) if math.isfinite(t0) else math.nan
+    s = _arrays(rec)
+    after = int(np.sum(s["t"] > onset["t"])) if onset else 0
+    n_t0 = (rec["t"] - onset["t"]) / t0 if math.isfinite(t0) else math.nan
+    error = (f"stopped {n_t0:.3g} pi sqrt(m/k_n) ({after} steps) after the onset; damping "
+             f"ratio {zeta:.3g}")
+    extra = {"natural_times": n_t0, "steps_after_onset": after, "damping_ratio": zeta}
+    problems = []
+    if (rec["status"], rec["message"]) != ("finished", "settled"):
+        problems.append(f"status {rec['status']} ({_short(rec['message'], 80)})")
+    if onset is None or ends:
+        problems.append("no contact onset" if onset is None else "the contact ended")
+    if _res(rec, "e") != 0.0 or not _res(rec, "Vc_over_Vt") > 0.0:
+        problems.append(f"e = {_res(rec, 'e'):.3g}, V_c/V_t = {_res(rec, 'Vc_over_Vt'):.3g}")
+    if not zeta > 1.0:
+        problems.append(f"not over-damped (damping ratio {zeta:.3g})")
+    if not n_t0 <= SETTLE_MAX_T0:
+        problems.append(f"{n_t0:.3g} natural times after the onset (> {SETTLE_MAX_T0:g})")
+    if s["gap"].size and np.min(s["gap"]) <= 0.0:
+        problems.append("the wall was reached")
+    if problems:
+        return _row(sid, exp, "WRONG, unflagged: " + "; ".join(problems), False, "failed",
+                    _short(rec["message"]), error, rec, **extra)
+    outcome = (f"settled in contact at t = {rec['t']:.4g} s, e = 0, V_c/V_t = "
+               f"{_res(rec, 'Vc_over_Vt'):.3g}, min gap {np.min(s['gap']) / rec['radius']:.3g} R")
+    return _row(sid, exp, outcome, True, "stable", rec["message"], error, rec, **extra)
+
+
 def _eval_roundoff(sid, rec, plus, minus) -> dict[str, Any]:
     exp = f"e, V_t move by <= {ROUNDOFF_TOL:g} relative"
     fails = [f for f in (_basic_failure(r) for r in (rec, plus, minus)) if f]
@@ -659,7 +719,7 @@ EXPECT_STABLE = "stable and accurate (V_t within 2 %, e within 5 % of dt/2), 0 <
 @register(
     "hard-cases",
     title="Hard cases: low density ratio, stiff and soft contact, small eta, high Re, "
-          "a too-large step, bodies released in contact",
+          "a too-large step, bodies released in contact, an over-damped contact",
     reference="each sub-case's own expectation (stable and accurate against the same scene "
               "at half the time step, or a clear early refusal naming the cause); closed "
               "forms for the contact bounds (spring energy) and the no-rebound limit "
@@ -728,6 +788,7 @@ def _evaluate(ctx, p, base, recs, cpu) -> None:
     rows.append(_eval_forced_dt("forced-dt", recs["forced-dt"]))
     rows.append(_eval_release("released-in-contact", recs["released-in-contact"], False))
     rows.append(_eval_release("released-at-cutoff", recs["released-at-cutoff"], True))
+    rows.append(_eval_overdamped("overdamped-contact", recs["overdamped-contact"]))
     for sid in p["roundoff_on"]:
         rows.append(_eval_roundoff(f"roundoff-{sid}", recs[sid], recs[f"{sid}:y+1e-15"],
                                    recs[f"{sid}:y-1e-15"]))
@@ -779,6 +840,10 @@ def _evaluate(ctx, p, base, recs, cpu) -> None:
             tol_machine = max(r["tolerance"], 0.0 if math.isnan(tol_machine) else tol_machine)
     if math.isfinite(tol_machine):
         ctx.metric("cross_machine_rel_tolerance", tol_machine)
+    od = next(r for r in rows if r["id"] == "overdamped-contact")
+    for k in ("natural_times", "steps_after_onset", "damping_ratio"):
+        if k in od and math.isfinite(od[k]):
+            ctx.metric(f"overdamped-contact_{k}", float(od[k]))
     for r in rows:
         if r["id"].startswith("alpha-") and "which" in r:
             ctx.metric(f"{r['id']}_wall_reached", float(r["which"] == "wall-reached"))

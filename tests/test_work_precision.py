@@ -217,6 +217,9 @@ def test_film_frontier_against_a_known_ladder(tmp_path):
     assert m["film_frontier_corrected_points"] == 1
     # in work (cells x steps): corrected 15 (7500 x 10) is the cheapest and beats resolved 10
     assert m["film_frontier_work_corrected_points"] == 1
+    # the CPU frontier follows the clock: the report's diff lists it with the timings
+    assert {"film_frontier_points", "film_frontier_corrected_points"} <= set(ctx.timing_names)
+    assert "film_frontier_work_corrected_points" not in ctx.timing_names
     assert m["corrected_best_abs_error"] == pytest.approx(10 ** -1.5, rel=1e-12)
     assert m["corrected_best_cpu_ratio_at_error"] == pytest.approx(10 ** 0.5 / 0.5, rel=1e-9)
     assert m["corrected_max_cpu_ratio_at_error"] == pytest.approx(10 ** 0.5 / 0.5, rel=1e-9)

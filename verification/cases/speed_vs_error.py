@@ -277,7 +277,7 @@ def _tgv_study(ctx, p):
                        decreasing_with_cost(works[name], err),
                        f"Taylor-Green, {name}: the error decreases as the work (cells x "
                        "steps) grows")
-        ctx.metric(f"tgv_wall_monotone_in_work_{key}", float(_monotone(works[name], cost)))
+        ctx.timing(f"tgv_wall_monotone_in_work_{key}", float(_monotone(works[name], cost)))
     front = pareto_front([c for n in names for c in data[n][0]],
                          [e for n in names for e in data[n][2]])
     flat = [(n, lev) for n in names for lev in p["levels"]]
@@ -357,7 +357,7 @@ def _jo_study(ctx, p):
     ctx.check_true("jo_error_decreases_with_cost", decreasing_with_cost(works[dc], err),
                    f"Stokes cylinder-wall at {_label_gap(dc)}: the force error decreases as "
                    "the work (cells x GMRES iterations) grows")
-    ctx.metric("jo_wall_monotone_in_work", float(_monotone(works[dc], cost)))
+    ctx.timing("jo_wall_monotone_in_work", float(_monotone(works[dc], cost)))
     other = [d for d in p["gaps"] if d != dc]
     for d in other:
         cs, _, es = data[d]
@@ -659,7 +659,7 @@ def _e_study(ctx, p):
                    len(ladder) >= 2 and decreasing_with_cost(work, [abs(x["err"]) for x in ladder]),
                    f"DNS ladder: |e - e_ref| ({ref_name}) decreases as the work (cells x "
                    "steps) grows")
-    ctx.metric("e_dns_wall_monotone_in_work", float(_monotone(work, [x["wall"] for x in ladder])))
+    ctx.timing("e_dns_wall_monotone_in_work", float(_monotone(work, [x["wall"] for x in ladder])))
 
     # ---- figure
     _e_figure(ctx, ladder, dns, mres, e_ref, ref_name, g if use_rich else None, ref_unc,
@@ -798,8 +798,10 @@ def film_frontier(ctx, ok, dns_c):
                "frontier (work)", "resolved CPU at this error / CPU"], rows,
               float_format="{:.4g}")
     on = [x for i, x in enumerate(pts) if i in front]
-    ctx.metric("film_frontier_points", len(on))
-    ctx.metric("film_frontier_corrected_points", sum(x["kind"] == "corrected" for x in on))
+    # the CPU frontier follows the clock (its membership moved with one run's load): a
+    # timing for the report's diff; the work frontier below is a count, a result
+    ctx.timing("film_frontier_points", len(on))
+    ctx.timing("film_frontier_corrected_points", sum(x["kind"] == "corrected" for x in on))
     ctx.metric("film_frontier_work_corrected_points",
                sum(pts[i]["kind"] == "corrected" for i in front_w))
     lowest = min(x["abs_err"] for x in res) if res else math.nan

@@ -359,6 +359,27 @@ def test_html_is_self_contained(fakes, report_dirs, build_quietly):
     assert "<table>" in text and "T-FAKE-1" in text
 
 
+def test_a_rerun_reports_what_the_version_changed_and_what_the_rerun_moved(
+        fakes, report_dirs, build_quietly):
+    """v0.1.0 flips fake-threshold against v0.0.9; re-running v0.1.0 unchanged must still
+    show that flip (against v0.0.9, first) and, after it, that the re-run moved nothing."""
+    build_quietly(fakes, report_dirs, version="0.0.9")
+    cases = dict(fakes, **{"fake-threshold": with_params(fakes["fake-threshold"], x=0.9)})
+    build_quietly(cases, report_dirs, version="0.1.0")
+    out = build_quietly(cases, report_dirs, version="0.1.0")
+    assert out.diff.previous["version"] == "0.1.0" and out.diff.empty  # the re-run's own
+    md = (out.folder / "report.md").read_text()
+    section = md[md.index("## Changes since the previous report"):md.index("## Cases")]
+    older, rerun = section.split("### Against the previous build of this version")
+    assert "Compared with the report v0.0.9" in older
+    assert "| `fake-threshold` | pass | **FAIL** |" in older
+    assert "Compared with the report v0.1.0" in rerun
+    assert "no metric moved beyond its tolerance" in rerun
+    # a first build of a version has one comparison only
+    first = (report_dirs["reports_dir"] / "v0.0.9" / "report.md").read_text()
+    assert "### Against the previous build" not in first
+
+
 def test_index_lists_versions_and_diff_uses_previous_version(fakes, report_dirs, build_quietly):
     build_quietly(fakes, report_dirs, version="0.0.9")
     cases = dict(fakes, **{"fake-threshold": with_params(fakes["fake-threshold"], x=0.9)})

@@ -121,6 +121,12 @@ def previous_results(reports_dir: Path, version: str) -> dict[str, Any] | None:
     folders = version_folders(reports_dir)
     if version in folders:
         return _load_json(folders[version] / "results.json")
+    return older_version_results(reports_dir, version)
+
+
+def older_version_results(reports_dir: Path, version: str) -> dict[str, Any] | None:
+    """The newest version older than ``version``'s results (None if there is none)."""
+    folders = version_folders(reports_dir)
     try:
         older = [v for v in folders if _version_key(v) < _version_key(version)]
     except TypeError:  # incomparable version schemes: compare as strings
@@ -257,7 +263,12 @@ def build_report(
     try:
         builder = _Builder(tmp, tier, registry, selected, CaseCache(cache_dir), fresh,
                            published, Path(raw_dir) if raw_dir else None, progress, echo, root)
-        outcome = builder.build(previous_results(reports_dir, version), version, t_start)
+        # a re-run compares with this version's previous build and, for the reader of the
+        # published report, with the previous version too (what the version changed)
+        rerun = version in version_folders(reports_dir)
+        older = older_version_results(reports_dir, version) if rerun else None
+        outcome = builder.build(previous_results(reports_dir, version), version, t_start,
+                                older)
         _publish(tmp, published, reports_dir, version)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -351,11 +362,11 @@ class _Builder:
     # -- the build
 
     def build(self, previous: dict[str, Any] | None, version: str,
-              t_start: float) -> ReportOutcome:
+              t_start: float, older: dict[str, Any] | None = None) -> ReportOutcome:
         self._selected_cases()
         self._merge_the_others()
         shutil.rmtree(self.staging, ignore_errors=True)
-        return self._write(previous, version, t_start)
+        return self._write(previous, version, t_start, older)
 
     def _selected_cases(self) -> None:
         bar = None
@@ -403,7 +414,7 @@ class _Builder:
                     self.say(_verdict_line(cid, self.records[cid]))
 
     def _write(self, previous: dict[str, Any] | None, version: str,
-               t_start: float) -> ReportOutcome:
+               t_start: float, older: dict[str, Any] | None = None) -> ReportOutcome:
         tmp, outcome = self.tmp, self.outcome
         # the hashes of what is published: what the next build checks a kept case against
         for rec in self.records.values():
@@ -435,7 +446,9 @@ class _Builder:
 
         write_text(tmp / "results.json", dump_json(results))
         write_text(tmp / "provenance.json", dump_json(base))
-        md = render_report(results, base, diff, previous is not None, self.warnings, tmp)
+        older_diff = diff_results(older, results) if older is not None else None
+        md = render_report(results, base, diff, previous is not None, self.warnings, tmp,
+                           older_diff)
         write_text(tmp / "report.md", md)
         title = f"Verification report v{version} ({self.tier})"
         write_text(tmp / "report.html", markdown_to_html(md, tmp, title))

@@ -150,7 +150,11 @@ def _case_section(cid: str, rec: dict[str, Any], warnings: list[str], folder: Pa
 
 
 def render_report(results: dict[str, Any], provenance: dict[str, Any], diff: ReportDiff,
-                  had_previous: bool, warnings: dict[str, list[str]], folder: Path) -> str:
+                  had_previous: bool, warnings: dict[str, list[str]], folder: Path,
+                  older_diff: ReportDiff | None = None) -> str:
+    """The report's markdown. ``diff`` is against the previous build (this version's own,
+    for a re-run); ``older_diff``, given for a re-run when an older version exists, against
+    that version: the section then shows it first, and the re-run's own diff after it."""
     cases = results["cases"]
     n_pass = sum(1 for r in cases.values() if r.get("passed"))
     v, tier = results["version"], results["tier"]
@@ -170,8 +174,11 @@ def render_report(results: dict[str, Any], provenance: dict[str, Any], diff: Rep
                    f"{headline(r)} | {r.get('wall_time_s', float('nan')):.2f} | "
                    f"{status_text(r)} |")
     out.append("")
-    out += ["## Changes since the previous report", "", to_markdown(diff, had_previous).rstrip(),
-            ""]
+    out += ["## Changes since the previous report", ""]
+    if older_diff is not None:
+        out += [to_markdown(older_diff, True).rstrip(), "",
+                "### Against the previous build of this version", ""]
+    out += [to_markdown(diff, had_previous).rstrip(), ""]
     out += ["## Cases", ""]
     for cid, r in cases.items():
         out += _case_section(cid, r, warnings.get(cid, []), folder, tier)

@@ -18,8 +18,10 @@ from theory.lubrication import jeffrey_onishi
 from verification.cases.lubrication_correction import (
     allowed_activations,
     corrected_force,
+    equal_s_spread,
     needed_activation,
     uniform_extent,
+    zero_error_offset,
 )
 
 
@@ -67,6 +69,20 @@ def test_uniform_extent_stops_at_the_first_cell_of_another_width():
     assert uniform_extent(g.y.faces, spacing) == pytest.approx(22 * spacing, rel=1e-12)
 
 
+def test_the_zero_error_offset_is_interpolated_between_the_samples_that_bracket_it():
+    assert zero_error_offset([0.0, 0.25, 0.28], [-0.06, -0.006, 0.0008]) == pytest.approx(
+        0.25 + 0.006 * 0.03 / 0.0068, rel=1e-12)
+    assert zero_error_offset([0.0, 0.2, 0.3], [-0.1, 0.0, 0.1]) == 0.2
+    assert math.isnan(zero_error_offset([0.0, 0.25, 0.3], [-0.06, -0.02, -0.01]))  # no zero
+    assert math.isnan(zero_error_offset([], []))
+
+
+def test_the_equal_s_spread_compares_grids_at_the_same_cells_across_the_gap():
+    pts = [(15, 7.5, 0.277), (30, 7.5, 0.275), (30, 15.0, 0.262), (15, 3.0, math.nan)]
+    assert equal_s_spread(pts) == pytest.approx(0.002, abs=1e-12)
+    assert math.isnan(equal_s_spread([(15, 7.5, 0.277), (30, 15.0, 0.262)]))
+
+
 def test_a_small_run_of_the_case_obeys_the_corrections_identity(tmp_path):
     """15 cells per diameter at d/a = 1.1 (corrected: the error is r_grid - r_table) and
     2 (above h_a = 0.53 R: untouched, the grid's -6.6 %, so the 3 % criterion fails and
@@ -87,6 +103,15 @@ def test_a_small_run_of_the_case_obeys_the_corrections_identity(tmp_path):
     assert -0.08 < m["rel_error_corrected_cpd15_d2"] < -0.05
     assert m["max_change_above_activation"] == 0.0
     assert m["activation_needed_cells_cpd15"] == pytest.approx(7.5, rel=1e-12)
+    # the diagnostic: the miss above activation is a shift of the surface by a fraction of
+    # a cell (a disc 0.28 cells larger removes it; the error's zero lies in 0.25-0.3)...
+    assert abs(m["max_rel_error_offset_disc_cpd15"]) < 0.005
+    assert 0.25 < m["zero_error_offset_cpd15_d2"] < 0.3
+    # ...which a grid resolving the film does not have there: the same offset ruins it
+    assert abs(m["resolved_film_rel_error_d1.1"]) < 0.02
+    assert m["resolved_film_rel_error_offset_d1.1"] > 0.3
+    assert m["resolved_film_rel_error_d2"] < -0.04
+    assert abs(m["resolved_film_rel_error_offset_d2"]) < 0.01
     assert rec["criteria_passed"] == {"square_cells_at_the_gap": True,
                                       "max_rel_error_corrected_cpd15": False,
                                       "no_double_counting": True,

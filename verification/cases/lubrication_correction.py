@@ -51,10 +51,17 @@ activation (in cells and in R) that would meet it on that grid
 (``activation_needed_cells_cpd<N>``; NaN where no activation would, because the correction
 itself misses by more than the tolerance below it).
 
-Diagnostic (T-LUBC-4, ``max_rel_error_offset_disc_cpd<N>``, reported): the gaps at and
-above the activation gap again, with the forced disc ``offset_disc_cells`` (0.3) cells
-larger than the body. If the grid's own error there is the volume-fraction forcing's no-slip
-surface lying a fraction of a cell inside the disc it forces, the larger disc removes it.
+Diagnostics (reported, no criterion). T-LUBC-4 (``max_rel_error_offset_disc_cpd<N>``,
+``zero_error_offset_*``): the gaps at and above the activation gap again, with the forced
+disc 0.25, 0.28 and 0.3 cells larger than the body (``offset_disc_cells`` = 0.28 the
+headline), and the offset at which the error vanishes. If the grid's own error there is
+the volume-fraction forcing's no-slip surface lying a fraction of a cell inside the disc it
+forces, the larger disc removes it, and the zero-error offset is the same fraction of the
+cell on every grid at the same cells across the gap (``zero_error_offset_equal_s_spread``:
+15 and 30 cells per diameter share s = 7.5). T-LUBC-5 (``resolved_film_rel_error_*``): the
+same offset on a grid whose band resolves the gap (``ibm_setups.wall_grid``, 20 cells per
+diameter, 10 across the gap), at a body-scale gap and across a resolved film: why no scene,
+and in particular not the resolved reference, can take a single offset.
 """
 
 from __future__ import annotations
@@ -70,7 +77,7 @@ from theory.lubrication import jeffrey_onishi
 from verification.case import register
 from verification.film_calibration import resolved_fraction as calibration_fraction
 from verification.film_calibration import uniform_gap_grid
-from verification.ibm_setups import steady_force
+from verification.ibm_setups import steady_force, wall_grid
 
 GAPS = [1.001, 1.005, 1.01, 1.05, 1.1, 1.5, 2.0]
 V = -1.0  # toward the wall (R = mu = 1: F/(mu |V|) is the force itself)
@@ -81,8 +88,12 @@ _COMMON = {
     "tolerance": 0.03, "universality_tolerance": 0.01,
     "unforced_wall_rows": 1,  # as a corrected scene's IBM ([lubrication] default)
     # the diagnostic of the misses above the activation gap: the same gaps with the forced
-    # disc this many cells larger than the body (no scene does this)
-    "offset_disc_cells": 0.3,
+    # disc this many cells larger than the body (no scene does this), the headline offset
+    # and the sweep that brackets the error's zero; and the same offset on a grid whose band
+    # resolves the gap (stokes-cylinder-wall's grid, as the resolved rebounds' is)
+    "offset_disc_cells": 0.28, "offset_sweep_cells": [0.25, 0.28, 0.3],
+    "resolved_film_grid": {"cells_per_diameter": 20, "film_cells": 10, "ratio": 1.2,
+                           "d_over_a": [2.0, 1.1]},
 }
 PARAMS = {
     "quick": {**_COMMON, "cells_per_diameter": [15, 30],
@@ -203,15 +214,45 @@ def run(ctx):
     ctx.timing("wall_time_s_case", time.perf_counter() - t_start)
 
 
+def zero_error_offset(offsets: Sequence[float], errors: Sequence[float]) -> float:
+    """The offset (cells) at which the error crosses zero, linear between the first pair
+    of consecutive samples (offsets ascending) whose errors change sign; NaN if none does
+    (the zero lies outside the sampled offsets: no extrapolation)."""
+    o = np.asarray(offsets, dtype=float)
+    e = np.asarray(errors, dtype=float)
+    for k in range(o.size - 1):
+        if e[k] == 0.0:
+            return float(o[k])
+        if e[k] * e[k + 1] < 0.0:
+            return float(o[k] - e[k] * (o[k + 1] - o[k]) / (e[k + 1] - e[k]))
+    return float(o[-1]) if e.size and e[-1] == 0.0 else math.nan
+
+
+def equal_s_spread(points: Sequence[tuple[float, float, float]]) -> float:
+    """``points``: (cells/D, s, zero-error offset). The largest spread (max - min) of the
+    zero-error offset among points at the same s on different grids: how far the shift is
+    from a fixed fraction of the cell; NaN if no s is shared by two grids."""
+    by_s: dict[float, dict[float, float]] = {}
+    for cpd, s, z in points:
+        if not math.isnan(z):
+            by_s.setdefault(round(s, 9), {})[cpd] = z
+    spreads = [max(v.values()) - min(v.values()) for v in by_s.values() if len(v) > 1]
+    return max(spreads) if spreads else math.nan
+
+
 def _offset_disc(ctx, grids, p, n_crit, tol):
     """Where the 3 % criterion can miss, at or above the activation gap, the error is the
-    grid's own. The diagnostic: the same gaps with the forced disc ``offset_disc_cells``
-    larger than the body. If the miss is the volume-fraction forcing's no-slip surface
-    lying that far inside the disc it forces (a first-order shift of the surface, not a
-    missing force), the larger disc removes it. No scene runs this disc: it moves the
-    far-field drag too (see the note)."""
+    grid's own. The diagnostic: the same gaps with the forced disc larger than the body by
+    a fraction of a cell (``offset_sweep_cells``; ``offset_disc_cells`` the headline one).
+    If the miss is the volume-fraction forcing's no-slip surface lying a fraction of a cell
+    inside the disc it forces (a first-order shift of the surface, not a missing force),
+    the larger disc removes it, and the offset at which the error vanishes is the same
+    fraction of the cell on every grid at the same cells across the gap (T-LUBC-4). No
+    scene runs this disc: on a grid whose band resolves the gap, the same offset ruins the
+    film (T-LUBC-5, ``_offset_resolved_film``)."""
     off = float(p["offset_disc_cells"])
-    rows = []
+    sweep = sorted({0.0, off, *(float(x) for x in p["offset_sweep_cells"])})
+    rows, zeros = [], []
     for G in grids:
         film = G["films"].get(n_crit)
         if film is None:
@@ -220,32 +261,97 @@ def _offset_disc(ctx, grids, p, n_crit, tol):
         for q in G["rows"]:
             if q["gap"] < film.activation_gap:
                 continue
-            r = _solve(q["d"], G["spacing"], p, offset_cells=off)
-            err = r["F"] / q["jo"] - 1.0
-            worst = max(worst, abs(err))
-            rows.append([G["cpd"], q["d"], q["s"], q["err"], err, r["iterations"]])
+            errs, its = [], []
+            for o in sweep:
+                if o == 0.0:
+                    errs.append(q["err"])
+                    continue
+                r = _solve(q["d"], G["spacing"], p, offset_cells=o)
+                errs.append(r["F"] / q["jo"] - 1.0)
+                its.append(r["iterations"])
+            z = zero_error_offset(sweep, errs)
+            zeros.append((G["cpd"], q["s"], z))
+            worst = max(worst, abs(errs[sweep.index(off)]))
+            ctx.metric(f"zero_error_offset_cpd{G['cpd']}_d{q['d']:g}", z)
+            rows.append([G["cpd"], q["d"], q["s"], *errs, z, max(its)])
         ctx.metric(f"max_rel_error_offset_disc_cpd{G['cpd']}", worst)
     if not rows:
         return
+    spread = equal_s_spread(zeros)
+    ctx.metric("zero_error_offset_equal_s_spread", spread)
+    z_all = [z for *_, z in zeros if not math.isnan(z)]
     ctx.table("T-LUBC-4", f"Diagnostic of the errors at and above the activation gap (n_a = "
-              f"{n_crit:g}), where the correction is off: the grid's own error with the body's "
-              f"disc (the criterion's) and with the forced disc {off:g} cells larger than the "
-              "body (the body's gap and Jeffrey & Onishi's force unchanged)",
-              ["cells/D", "d/a", "s = h/Delta", "rel error, body's disc",
-               f"rel error, disc + {off:g} Delta", "GMRES its"], rows)
+              f"{n_crit:g}), where the correction is off: the grid's own error with the "
+              "body's disc (0, the criterion's) and with the forced disc larger than the body "
+              "by a fraction of a cell Delta (the body's gap and Jeffrey & Onishi's force "
+              "unchanged); the offset at which the error vanishes (linear between the samples "
+              "that bracket it)",
+              ["cells/D", "d/a", "s = h/Delta"]
+              + [("rel error, body's disc" if o == 0.0 else f"rel error, disc + {o:g} Delta")
+                 for o in sweep]
+              + ["zero-error offset (cells)", "GMRES its (most)"], rows)
     big = max(abs(x[3]) for x in rows)
-    small = max(abs(x[4]) for x in rows)
+    small = max(abs(x[3 + sweep.index(off)]) for x in rows)
+    by_s = ", ".join(f"{z:.3g} at s = {s_:.3g}" for _, s_, z in sorted(zeros, key=lambda t: t[1])
+                     if not math.isnan(z))
+    same_s = ("no s is shared by two grids here" if math.isnan(spread) else
+              f"at the same s on different grids it agrees to {spread:.2g} cells")
     ctx.note(f"Above the activation gap the grid's own error reaches {big:.3g} with the "
              f"body's disc and at most {small:.3g} with the forced disc {off:g} cells larger "
-             "(T-LUBC-4): the miss is the volume-fraction forcing's no-slip surface lying a "
-             "fraction of a cell inside the disc it forces, a first-order shift of the "
-             "surface. No scene forces the larger disc: it moves the far-field drag too, "
-             "and the corrected rebounds are compared with the resolved DNS, whose body band "
-             "has the same cells and so the same shift on the disc's sides and top (forcing "
-             "it in coarse-rebound's rebounds was tried, outside this report, and they then "
-             "agreed less with the resolved DNS). Meeting 3 % at these gaps needs that shift "
-             "corrected everywhere, in the resolved reference as well, or an activation "
-             "above R, which the correction refuses.")
+             f"(T-LUBC-4). The error vanishes at an offset of {min(z_all):.3g}-"
+             f"{max(z_all):.3g} cells; {same_s}: the miss is the volume-fraction forcing's "
+             "no-slip surface lying a fixed fraction of a cell inside the disc it forces, a "
+             f"first-order shift of the surface, not a missing force. Its size depends a "
+             f"little on the cells across the gap ({by_s}).")
+    _offset_resolved_film(ctx, p, off)
+
+
+def _offset_resolved_film(ctx, p, off):
+    """The same offset on a grid whose band resolves the gap (``stokes-cylinder-wall``'s
+    kind of grid, and the resolved rebounds'): where the disc's surface sees the body
+    band's cells the offset removes the error as on the uniform grids, but across a
+    resolved film the surface sees cells far smaller than the body band's, whose shift is
+    far smaller than the offset: a single offset cannot serve the resolved reference."""
+    q = p["resolved_film_grid"]
+    cpd, film_cells = float(q["cells_per_diameter"]), int(q["film_cells"])
+    h_body = 2.0 / cpd
+    rows = []
+    for d in q["d_over_a"]:
+        g = wall_grid(float(d), cpd, film_cells, float(p["box"]), ratio=float(q["ratio"]))
+        jo = float(jeffrey_onishi(d))
+        errs = []
+        for o in (0.0, off):
+            F, info, _, _ = steady_force(g, 0.0, float(d), V, dt=float(p["dt"]),
+                                         radius=1.0 + o * h_body)
+            if info["gmres_info"] != 0:
+                raise RuntimeError(f"GMRES did not converge at d/a = {d} on the resolved-film "
+                                   f"grid (info {info['gmres_info']})")
+            errs.append(F / jo - 1.0)
+        h_min = float(g.y.widths.min())
+        ctx.metric(f"resolved_film_rel_error_d{d:g}", errs[0])
+        ctx.metric(f"resolved_film_rel_error_offset_d{d:g}", errs[1])
+        rows.append([cpd, film_cells, d, d - 1.0, h_min, errs[0], errs[1]])
+    ctx.table("T-LUBC-5", f"The same diagnostic on a grid whose band resolves the gap "
+              f"(verification.ibm_setups.wall_grid: {cpd:g} cells/D in the body band, "
+              f"{film_cells} cells across the gap, stretched at {q['ratio']:g}): the grid's "
+              f"error with the body's disc and with the disc {off:g} body-band cells larger",
+              ["cells/D (body band)", "cells across the gap", "d/a", "h/R",
+               "smallest cell (y)/R", "rel error, body's disc",
+               f"rel error, disc + {off:g} body-band cells"], rows, float_format="{:.4g}")
+    film = [r for r in rows if r[3] < 0.5]
+    if film:
+        w = max(film, key=lambda r: abs(r[6]))
+        ctx.note(f"On a grid whose band resolves the gap (T-LUBC-5) the grid's own error is "
+                 f"already small across the film ({w[5]:+.3g} at d/a = {w[2]:g}) and the same "
+                 f"offset makes it {w[6]:+.3g}: the surface's shift is a fraction of the cell "
+                 "it sees, and there it sees the film band's, far smaller than the body "
+                 "band's. No scene forces a larger disc: a single offset would ruin the "
+                 "resolved reference's film, and the corrected rebounds are compared with "
+                 "that reference, whose body band has the coarse grids' shift on the disc's "
+                 "sides and top. Meeting 3 % at the gaps above activation needs a surface "
+                 "shift that follows the local cell (and vanishes where a band resolves the "
+                 "gap), in the resolved reference as well, or an activation above R, which "
+                 "the correction refuses.")
 
 
 def _check_square_cells(ctx, grids):

@@ -53,8 +53,9 @@ itself misses by more than the tolerance below it).
 
 Diagnostics (reported, no criterion). T-LUBC-4 (``max_rel_error_offset_disc_cpd<N>``,
 ``zero_error_offset_*``): the gaps at and above the activation gap again, with the forced
-disc 0.25, 0.28 and 0.3 cells larger than the body (``offset_disc_cells`` = 0.28 the
-headline), and the offset at which the error vanishes. If the grid's own error there is
+disc 0.28 cells larger than the body (``offset_disc_cells``; the full tier adds 0.25 and
+0.3, ``offset_sweep_cells``), and the offset at which the error vanishes (linear between the
+samples that bracket it, the body's disc being offset 0). If the grid's own error there is
 the volume-fraction forcing's no-slip surface lying a fraction of a cell inside the disc it
 forces, the larger disc removes it, and the zero-error offset is the same fraction of the
 cell on every grid at the same cells across the gap (``zero_error_offset_equal_s_spread``:
@@ -91,7 +92,7 @@ _COMMON = {
     # disc this many cells larger than the body (no scene does this), the headline offset
     # and the sweep that brackets the error's zero; and the same offset on a grid whose band
     # resolves the gap (stokes-cylinder-wall's grid, as the resolved rebounds' is)
-    "offset_disc_cells": 0.28, "offset_sweep_cells": [0.25, 0.28, 0.3],
+    "offset_disc_cells": 0.28, "offset_sweep_cells": [],
     "resolved_film_grid": {"cells_per_diameter": 20, "film_cells": 10, "ratio": 1.2,
                            "d_over_a": [2.0, 1.1]},
 }
@@ -99,8 +100,12 @@ PARAMS = {
     "quick": {**_COMMON, "cells_per_diameter": [15, 30],
               # the table's interpolation is measured at the s of these grids
               "interpolation_check": [15]},
+    # the full tier brackets the error's zero closely (the quick tier interpolates between
+    # the body's disc and the headline offset: the error is close to linear in the offset,
+    # measured 0.2768 against 0.2768 cells with 0.25 and 0.3 at 15 cells/D, d/a = 2, and
+    # 0.2613 against 0.2618 at 30, d/a = 2; and it keeps the tier's cost)
     "full": {**_COMMON, "cells_per_diameter": [15, 30, 45, 60],
-             "interpolation_check": [15, 30, 45, 60]},
+             "interpolation_check": [15, 30, 45, 60], "offset_sweep_cells": [0.25, 0.3]},
 }
 
 

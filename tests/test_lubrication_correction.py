@@ -112,6 +112,8 @@ def test_a_small_run_of_the_case_obeys_the_corrections_identity(tmp_path):
     assert m["resolved_film_rel_error_offset_d1.1"] > 0.3
     assert m["resolved_film_rel_error_d2"] < -0.04
     assert abs(m["resolved_film_rel_error_offset_d2"]) < 0.01
+    assert any("a fixed fraction of a cell" in n for n in rec["notes"])
+    assert any("would ruin the resolved reference's film" in n for n in rec["notes"])
     assert rec["criteria_passed"] == {"square_cells_at_the_gap": True,
                                       "max_rel_error_corrected_cpd15": False,
                                       "no_double_counting": True,

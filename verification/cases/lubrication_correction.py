@@ -82,6 +82,9 @@ from verification.ibm_setups import steady_force, wall_grid
 
 GAPS = [1.001, 1.005, 1.01, 1.05, 1.1, 1.5, 2.0]
 V = -1.0  # toward the wall (R = mu = 1: F/(mu |V|) is the force itself)
+# T-LUBC-4's reading: the zero-error offsets of two grids at the same s within this many
+# cells are "the same fraction of a cell" (a tenth of the offset's size)
+SHIFT_SPREAD = 0.03
 
 _COMMON = {
     "numba_threads": 1, "d_over_a": GAPS, "box": 160.0, "ratio": 1.1, "dt": 100.0,
@@ -256,6 +259,9 @@ def _offset_disc(ctx, grids, p, n_crit, tol):
     scene runs this disc: on a grid whose band resolves the gap, the same offset ruins the
     film (T-LUBC-5, ``_offset_resolved_film``)."""
     off = float(p["offset_disc_cells"])
+    if not off > 0.0:
+        raise ValueError(f"offset_disc_cells = {off:g}: the diagnostic needs an offset > 0 "
+                         "(cells of the grid)")
     sweep = sorted({0.0, off, *(float(x) for x in p["offset_sweep_cells"])})
     rows, zeros = [], []
     for G in grids:
@@ -278,7 +284,7 @@ def _offset_disc(ctx, grids, p, n_crit, tol):
             zeros.append((G["cpd"], q["s"], z))
             worst = max(worst, abs(errs[sweep.index(off)]))
             ctx.metric(f"zero_error_offset_cpd{G['cpd']}_d{q['d']:g}", z)
-            rows.append([G["cpd"], q["d"], q["s"], *errs, z, max(its)])
+            rows.append([G["cpd"], q["d"], q["s"], *errs, z, max(its, default=0)])
         ctx.metric(f"max_rel_error_offset_disc_cpd{G['cpd']}", worst)
     if not rows:
         return
@@ -301,17 +307,23 @@ def _offset_disc(ctx, grids, p, n_crit, tol):
                      if not math.isnan(z))
     same_s = ("no s is shared by two grids here" if math.isnan(spread) else
               f"at the same s on different grids it agrees to {spread:.2g} cells")
+    where = ("does not vanish within the sampled offsets" if not z_all else
+             f"vanishes at an offset of {min(z_all):.3g}-{max(z_all):.3g} cells")
+    # the reading follows from the run: a zero inside the samples, and where two grids share
+    # an s, the same offset on both (within SHIFT_SPREAD cells)
+    fixed = bool(z_all) and (math.isnan(spread) or spread <= SHIFT_SPREAD)
+    reading = ("the miss is the volume-fraction forcing's no-slip surface lying a fixed "
+               "fraction of a cell inside the disc it forces, a first-order shift of the "
+               "surface, not a missing force; its size depends a little on the cells across "
+               f"the gap ({by_s})" if fixed else
+               "these runs do not show the miss to be a fixed fraction of a cell")
     ctx.note(f"Above the activation gap the grid's own error reaches {big:.3g} with the "
              f"body's disc and at most {small:.3g} with the forced disc {off:g} cells larger "
-             f"(T-LUBC-4). The error vanishes at an offset of {min(z_all):.3g}-"
-             f"{max(z_all):.3g} cells; {same_s}: the miss is the volume-fraction forcing's "
-             "no-slip surface lying a fixed fraction of a cell inside the disc it forces, a "
-             f"first-order shift of the surface, not a missing force. Its size depends a "
-             f"little on the cells across the gap ({by_s}).")
-    _offset_resolved_film(ctx, p, off)
+             f"(T-LUBC-4). The error {where}; {same_s}: {reading}.")
+    _offset_resolved_film(ctx, p, off, tol)
 
 
-def _offset_resolved_film(ctx, p, off):
+def _offset_resolved_film(ctx, p, off, tol):
     """The same offset on a grid whose band resolves the gap (``stokes-cylinder-wall``'s
     kind of grid, and the resolved rebounds'): where the disc's surface sees the body
     band's cells the offset removes the error as on the uniform grids, but across a
@@ -344,19 +356,28 @@ def _offset_resolved_film(ctx, p, off):
                "smallest cell (y)/R", "rel error, body's disc",
                f"rel error, disc + {off:g} body-band cells"], rows, float_format="{:.4g}")
     film = [r for r in rows if r[3] < 0.5]
-    if film:
-        w = max(film, key=lambda r: abs(r[6]))
+    if not film:
+        return
+    w = max(film, key=lambda r: abs(r[6]))
+    # the reading follows from the run: the offset makes the resolved film's force worse
+    # than the criterion allows and than the grid's own error
+    ruins = abs(w[6]) > max(tol, 2.0 * abs(w[5]))
+    if ruins:
         ctx.note(f"On a grid whose band resolves the gap (T-LUBC-5) the grid's own error is "
-                 f"already small across the film ({w[5]:+.3g} at d/a = {w[2]:g}) and the same "
-                 f"offset makes it {w[6]:+.3g}: the surface's shift is a fraction of the cell "
-                 "it sees, and there it sees the film band's, far smaller than the body "
-                 "band's. No scene forces a larger disc: a single offset would ruin the "
-                 "resolved reference's film, and the corrected rebounds are compared with "
-                 "that reference, whose body band has the coarse grids' shift on the disc's "
-                 "sides and top. Meeting 3 % at the gaps above activation needs a surface "
-                 "shift that follows the local cell (and vanishes where a band resolves the "
-                 "gap), in the resolved reference as well, or an activation above R, which "
-                 "the correction refuses.")
+                 f"{w[5]:+.3g} across the film (d/a = {w[2]:g}) and the same offset makes it "
+                 f"{w[6]:+.3g}: the surface's shift is a fraction of the cell it sees, and "
+                 "there it sees the film band's, far smaller than the body band's. No scene "
+                 "forces a larger disc: a single offset would ruin the resolved reference's "
+                 "film, and the corrected rebounds are compared with that reference, whose "
+                 "body band has the coarse grids' shift on the disc's sides and top. Meeting "
+                 "3 % at the gaps above activation needs a surface shift that follows the "
+                 "local cell (and vanishes where a band resolves the gap), in the resolved "
+                 "reference as well, or an activation above R, which the correction refuses.")
+    else:
+        ctx.note(f"On a grid whose band resolves the gap (T-LUBC-5) the same offset moves the "
+                 f"film's error from {w[5]:+.3g} to {w[6]:+.3g} (d/a = {w[2]:g}): within "
+                 f"{tol:g}, so this run does not rule out a single offset for the resolved "
+                 "reference.")
 
 
 def _check_square_cells(ctx, grids):

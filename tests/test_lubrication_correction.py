@@ -121,3 +121,14 @@ def test_a_small_run_of_the_case_obeys_the_corrections_identity(tmp_path):
     assert any("FAILS by" in n and "above 7.5 cells" in n for n in rec["notes"])
     assert (tmp_path / "tables" / "T-LUBC-1.md").is_file()
     assert (tmp_path / "figures" / "lubrication_correction.png").is_file()
+
+
+def test_a_zero_diagnostic_offset_is_refused_before_any_solve(tmp_path):
+    from verification import case as case_mod
+
+    case = case_mod.discover()["lubrication-correction"]
+    bad = {**case.params["quick"], "offset_disc_cells": 0.0}
+    rec = case_mod.run_case(dataclasses.replace(case, params={"quick": bad}), "quick",
+                            tmp_path)
+    assert not rec["passed"] and "offset_disc_cells = 0.0" in rec["error"]
+    assert rec["metrics"] == {}  # refused before the first solve: no metric was recorded

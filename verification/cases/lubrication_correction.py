@@ -208,6 +208,10 @@ def run(ctx):
     p = ctx.params
     tol, utol = float(p["tolerance"]), float(p["universality_tolerance"])
     n_crit = p["criterion_activation"]
+    # refused before any solve, so that nothing is lost to a bad parameter
+    if not float(p["offset_disc_cells"]) > 0.0:
+        raise ValueError(f"offset_disc_cells = {p['offset_disc_cells']}: the diagnostic needs "
+                         "an offset > 0 (cells of the grid)")
     t_start = time.perf_counter()
     grids = [_measure_grid(cpd, p) for cpd in p["cells_per_diameter"]]
     acts_all = list(p["activation_cells"])
@@ -259,9 +263,6 @@ def _offset_disc(ctx, grids, p, n_crit, tol):
     scene runs this disc: on a grid whose band resolves the gap, the same offset ruins the
     film (T-LUBC-5, ``_offset_resolved_film``)."""
     off = float(p["offset_disc_cells"])
-    if not off > 0.0:
-        raise ValueError(f"offset_disc_cells = {off:g}: the diagnostic needs an offset > 0 "
-                         "(cells of the grid)")
     sweep = sorted({0.0, off, *(float(x) for x in p["offset_sweep_cells"])})
     rows, zeros = [], []
     for G in grids:

@@ -355,7 +355,8 @@ def neck_half_width(radius: float, eta: float) -> float:
 
 def rebound_bands(radius: float, eta: float, y_release: float,
                   cells_per_diameter: float = 30.0, gap_cells: int = 20,
-                  x_gap_cells_per_radius: float = 100.0, with_wall_band: bool = True):
+                  x_gap_cells_per_radius: float = 100.0, with_wall_band: bool = True,
+                  neck_cells_per_radius: float = 0.0):
     """Bands ``(start, end, h)`` in x and y of the rebound grid (coordinates from the
     symmetry line and from the wall).
 
@@ -366,11 +367,22 @@ def rebound_bands(radius: float, eta: float, y_release: float,
     the ratio, about 10 cells across the local gap whatever ``gap_cells`` is: the
     Jeffrey-Onishi force at d/a = 1.1 then stalls at -4 to -5 % under refinement, against
     -0.1 % with the film band (measured; see ``stokes-cylinder-wall``).
+
+    Without the wall band (a film correction's grid) the cells are the body's, ``2R/cpd``,
+    except, when ``neck_cells_per_radius > 0``, over the neck in x, where they are
+    ``R/neck_cells_per_radius`` (``[lubrication] neck_cells_per_radius``: the lateral flow
+    out of and back into the neck during a contact, which the correction does not model).
     """
     d = 2.0 * radius
     h_body = d / cells_per_diameter
-    if not with_wall_band:  # no band finer than the body's: a film correction's grid
-        return ([(0.0, 1.5 * radius, h_body)], [(0.0, y_release + 1.5 * radius, h_body)])
+    if not with_wall_band:  # no band finer than the body's in y: a film correction's grid
+        ybands = [(0.0, y_release + 1.5 * radius, h_body)]
+        if neck_cells_per_radius > 0.0:
+            neck = neck_half_width(radius, eta)
+            h_neck = min(radius / neck_cells_per_radius, h_body)
+            return ([(0.0, neck, h_neck), (neck, max(1.5 * radius, neck + h_body), h_body)],
+                    ybands)
+        return [(0.0, 1.5 * radius, h_body)], ybands
     film, h_wall = wall_band(radius, eta, gap_cells, h_body)
     ybands = [(0.0, film, h_wall), (film, y_release + 1.5 * radius, h_body)]
     h_neck = min(radius / x_gap_cells_per_radius, h_body)
@@ -392,6 +404,7 @@ def rebound_grid(
     bc_x: tuple[str, str] = ("symmetry", "wall"),
     bc_y: tuple[str, str] = ("wall", "wall"),
     with_wall_band: bool = True,
+    neck_cells_per_radius: float = 0.0,
 ) -> Grid:
     """The seed's half-domain grid for a disc settling on the wall ``y = 0``.
 
@@ -400,7 +413,8 @@ def rebound_grid(
     ends by geometric stretching at most ``ratio``.
     """
     xbands, ybands = rebound_bands(radius, eta, y_release, cells_per_diameter, gap_cells,
-                                   x_gap_cells_per_radius, with_wall_band)
+                                   x_gap_cells_per_radius, with_wall_band,
+                                   neck_cells_per_radius)
     return Grid(banded_axis(0.0, x_extent, xbands, ratio, *bc_x),
                 banded_axis(0.0, y_extent, ybands, ratio, *bc_y))
 
@@ -408,12 +422,14 @@ def rebound_grid(
 def rebound_cell_counts(radius: float, eta: float, x_extent: float, y_extent: float,
                         y_release: float, cells_per_diameter: float = 30.0,
                         gap_cells: int = 20, x_gap_cells_per_radius: float = 100.0,
-                        ratio: float = 1.1, with_wall_band: bool = True
+                        ratio: float = 1.1, with_wall_band: bool = True,
+                        neck_cells_per_radius: float = 0.0
                         ) -> tuple[tuple[int, float], tuple[int, float]]:
     """``((nx, x_end), (ny, y_end))``: the cells of :func:`rebound_grid` (same arguments) and
     where its bands end along x and y, without building it (:func:`banded_cell_count`)."""
     xbands, ybands = rebound_bands(radius, eta, y_release, cells_per_diameter, gap_cells,
-                                   x_gap_cells_per_radius, with_wall_band)
+                                   x_gap_cells_per_radius, with_wall_band,
+                                   neck_cells_per_radius)
     return (banded_cell_count(0.0, x_extent, xbands, ratio),
             banded_cell_count(0.0, y_extent, ybands, ratio))
 

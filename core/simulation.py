@@ -734,7 +734,8 @@ def _film_of(scene, mu: float) -> FilmCorrection | None:
                           spacing=film_spacing(scene.grid, scene.domain, b, c),
                           activation_cells=lub.activation_cells,
                           unforced_wall_rows=lub.unforced_wall_rows,
-                          rho_f=scene.fluid.density if lub.film_inertia else 0.0)
+                          rho_f=scene.fluid.density if lub.film_inertia else 0.0,
+                          neck_cells_per_radius=float(lub.neck_cells_per_radius))
 
 
 def _plain(x: Any) -> Any:

@@ -55,3 +55,20 @@ def test_the_quick_reference_is_the_seed_resolution_on_the_quick_scene(quick):
     assert ref.grid.cells_per_diameter >= max(C.PARAMS["quick"]["cells_per_diameter"])
     assert (ref.fluid, ref.body, ref.contact) == (quick.fluid, quick.body, quick.contact)
     assert C.resolved_overrides({}) == {}
+
+
+@pytest.mark.parametrize("tier", ["quick", "full"])
+def test_the_corrected_grids_have_the_neck_band_and_the_study_point_is_a_case_point(tier):
+    """Every corrected grid of the case gets the neck band (a measured r(s) table exists for
+    it: the scene parses), and the neck study's point is one of the compared points (its
+    reference is the case's resolved run there)."""
+    p = C.PARAMS[tier]
+    assert p["neck_cells_per_radius"] == 50.0
+    base = RS.base_scene(p["base"])
+    for cpd in p["cells_per_diameter"]:
+        s = RS.corrected_scene(base, cpd, neck_cells_per_radius=p["neck_cells_per_radius"])
+        assert s.lubrication.neck_cells_per_radius == 50.0 and s.grid.wall_band is False
+        assert s.hash() != RS.corrected_scene(base, cpd).hash()
+    q = p["neck_study"]
+    assert q["ratio"] in p["points"][q["alpha"]]
+    assert 0.0 in q["corrected_neck"] and p["neck_cells_per_radius"] in q["corrected_neck"]

@@ -12,7 +12,13 @@ from scipy.integrate import solve_ivp
 
 from core.body import BodyState, RigidDisc
 from core.contact import SpringContact
-from core.film import RESOLVED_FRACTION, FilmCorrection, resolved_fraction
+from core.film import (
+    NECK_RESOLVED_FRACTION,
+    RESOLVED_FRACTION,
+    FilmCorrection,
+    neck_resolved_fraction,
+    resolved_fraction,
+)
 from theory.lubrication import jeffrey_onishi
 
 R, MU, ETA = 1e-3, 0.017, 0.01
@@ -148,3 +154,66 @@ def test_the_resolved_fraction_is_the_grids_on_another_grid():
 
     for s in (0.1, 1.0, 4.0):
         assert measured(s, spacing=2.0 / 25.0) == pytest.approx(resolved_fraction(s), rel=0.015)
+
+
+# --- the neck band's r(s) (``[lubrication] neck_cells_per_radius``) ---------------------------
+
+NECK_GRIDS = sorted({c for c, _ in NECK_RESOLVED_FRACTION})
+
+
+@pytest.mark.parametrize("cpd", NECK_GRIDS)
+def test_the_neck_fraction_is_its_grids_table(cpd):
+    for s, r in NECK_RESOLVED_FRACTION[(cpd, 50.0)]:
+        assert neck_resolved_fraction(s, cpd, 50.0) == pytest.approx(r, rel=1e-12)
+
+
+def test_between_two_measured_grids_the_neck_fraction_is_linear_in_the_cell_size():
+    lo, hi = 21.0, 28.0
+    for cpd in (22.0, 24.5, 27.0):
+        w = (1 / lo - 1 / cpd) / (1 / lo - 1 / hi)
+        for s in (0.03, 0.7, 6.0):
+            a, b = neck_resolved_fraction(s, lo, 50.0), neck_resolved_fraction(s, hi, 50.0)
+            assert neck_resolved_fraction(s, cpd, 50.0) == pytest.approx(
+                (1 - w) * a + w * b, rel=1e-12)
+            assert min(a, b) <= neck_resolved_fraction(s, cpd, 50.0) <= max(a, b)
+
+
+def test_the_neck_band_resolves_more_of_the_film_than_square_cells():
+    """Fine x cells over the neck hold more of the film at every s below a few cells: the
+    neck grid's correction adds less (measured: r(1) 0.755 against 0.571 at 15/D)."""
+    for cpd in NECK_GRIDS:
+        for s in (0.01, 0.1, 1.0, 3.0):
+            assert neck_resolved_fraction(s, cpd, 50.0) > resolved_fraction(s, 1)
+    plain, neck = film(), film_neck()
+    gap = 0.5 * plain.activation_gap
+    assert 0.0 < neck.coefficient(gap) < plain.coefficient(gap)
+    assert neck.added_mass(gap) < film(rho_f=1000.0).added_mass(gap)
+
+
+@pytest.mark.parametrize("kw, says", [
+    ({"neck_cells_per_radius": 40.0}, "measured for neck_cells_per_radius in [50.0]"),
+    ({"spacing": 2 * R / 35}, "measured on 10 to 30 cells per diameter, this grid has 35"),
+    ({"spacing": 2 * R / 9.5}, "this grid has 9.5"),
+    ({"unforced_wall_rows": 0}, "measured with 1 unforced wall row, not 0"),
+    ({"eta": 0.02}, "the neck band is 0.4 R wide"),
+])
+def test_a_neck_band_without_a_measured_table_is_refused(kw, says):
+    with pytest.raises(ValueError, match="neck_cells_per_radius = ") as err:
+        film_neck(**kw)
+    assert says in str(err.value)
+
+
+def test_the_neck_table_is_the_calibrations_command():
+    """One entry of the table against ``python -m verification.film_calibration 1 --neck 50
+    --cpd 15``'s measurement (the frozen-gap problem on that grid)."""
+    from verification.film_calibration import resolved_fraction as measured
+
+    assert measured(1.0, 2.0 / 15.0, 1, 50.0) == pytest.approx(
+        dict(NECK_RESOLVED_FRACTION[(15, 50.0)])[1], abs=6e-6)
+
+
+def film_neck(spacing=2 * R / 15, eta=ETA, neck_cells_per_radius=50.0, unforced_wall_rows=1,
+              rho_f=1000.0):
+    return FilmCorrection(mu=MU, radius=R, eta=eta, spacing=spacing, activation_cells=4.0,
+                          unforced_wall_rows=unforced_wall_rows, rho_f=rho_f,
+                          neck_cells_per_radius=neck_cells_per_radius)

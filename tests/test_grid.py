@@ -199,6 +199,26 @@ def test_rebound_bands_are_the_wall_band_and_the_neck():
     assert wall_band(1.0, 0.5, 2, 0.1, film_factor=1.0) == (0.5, 0.1)  # capped at h_body
 
 
+
+def test_a_corrected_grid_has_the_body_cells_and_optionally_the_neck_band_in_x():
+    """Without the wall band: the body's cells 2R/cpd everywhere, or, with
+    neck_cells_per_radius = N, x cells R/N over the neck (the width r(s) is measured with,
+    core.film.NECK_HALF_WIDTH, for eta <= 0.01125); y is the same either way."""
+    from core.film import NECK_HALF_WIDTH
+
+    h = 2.0 / 15.0
+    xb0, yb0 = rebound_bands(1.0, 0.01, 30.0, 15.0, with_wall_band=False)
+    assert xb0 == [(0.0, 1.5, h)] and yb0 == [(0.0, 31.5, h)]
+    xb, yb = rebound_bands(1.0, 0.01, 30.0, 15.0, with_wall_band=False,
+                           neck_cells_per_radius=50.0)
+    assert yb == yb0
+    assert xb == [(0.0, NECK_HALF_WIDTH, 0.02), (NECK_HALF_WIDTH, 1.5, h)]
+    g = rebound_grid(1.0, 0.01, 8.0, 60.0, 30.0, 15.0, with_wall_band=False,
+                     neck_cells_per_radius=50.0)
+    w = np.diff(g.x.faces)
+    assert np.allclose(w[g.x.faces[1:] <= NECK_HALF_WIDTH + 1e-12], 0.02)
+    assert np.allclose(np.diff(g.y.faces)[g.y.faces[1:] <= 31.5], h)
+
 # recorded at commit 5df2d0c, before the wall band and the neck became core.grid.wall_band and
 # neck_half_width: the quick and the seed scenes (SI), and seed_grid (R = 1)
 RECORDED_REBOUND_BANDS = {

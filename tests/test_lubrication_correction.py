@@ -91,7 +91,8 @@ def test_a_small_run_of_the_case_obeys_the_corrections_identity(tmp_path):
 
     case = case_mod.discover()["lubrication-correction"]
     small = {**case.params["quick"], "d_over_a": [1.1, 2.0], "cells_per_diameter": [15],
-             "interpolation_check": []}
+             "interpolation_check": [],
+             "neck_grid": {"neck_cells_per_radius": 50.0, "cells_per_diameter": [15]}}
     rec = case_mod.run_case(dataclasses.replace(case, params={"quick": small}), "quick",
                             tmp_path)
     m = rec["metrics"]
@@ -114,10 +115,18 @@ def test_a_small_run_of_the_case_obeys_the_corrections_identity(tmp_path):
     assert abs(m["resolved_film_rel_error_offset_d2"]) < 0.01
     assert any("a fixed fraction of a cell" in n for n in rec["notes"])
     assert any("would ruin the resolved reference's film" in n for n in rec["notes"])
+    # the neck band's grid: corrected where the correction acts, to its table's accuracy
+    # (the table was measured on this grid); above h_a the grid's own error, untouched
+    assert m["neck_max_rel_error_where_corrected_cpd15"] < 0.01
+    assert m["neck_max_fraction_deviation"] < 0.01
+    assert 0.02 < m["neck_max_rel_error_above_activation_cpd15"] < 0.06
     assert rec["criteria_passed"] == {"square_cells_at_the_gap": True,
                                       "max_rel_error_corrected_cpd15": False,
                                       "no_double_counting": True,
-                                      "max_resolved_fraction_deviation": True}
+                                      "max_resolved_fraction_deviation": True,
+                                      "neck_max_rel_error_where_corrected": True,
+                                      "neck_max_fraction_deviation": True}
+    assert (tmp_path / "tables" / "T-LUBC-6.md").is_file()
     assert any("FAILS by" in n and "above 7.5 cells" in n for n in rec["notes"])
     assert (tmp_path / "tables" / "T-LUBC-1.md").is_file()
     assert (tmp_path / "figures" / "lubrication_correction.png").is_file()

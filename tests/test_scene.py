@@ -295,8 +295,35 @@ def test_every_changeable_key_is_covered_by_the_hash_test():
     every = {(t.name, k.name) for t in TABLES.values() for k in t.keys}
     single_choice = {("body", "shape"), ("contact", "model"), ("contact", "wall"),
                      ("lubrication", "model")}
-    assert every - covered - single_choice == {("grid", "kind")}  # kind: see with_overrides
-    assert {("name",), ("description",)} <= covered
+    # measured values only (a nudged value has no r(s) table): hashed in the test below
+    measured_only = {("lubrication", "neck_cells_per_radius")}
+    assert every - covered - single_choice - measured_only == {("grid", "kind")}  # kind: see
+    assert {("name",), ("description",)} <= covered  # with_overrides
+
+
+def test_the_neck_band_is_hashed_and_checked(bases):
+    """``[lubrication] neck_cells_per_radius`` takes only the values r(s) is measured for
+    (core/film.py): 0 and 50 are different scenes; a value, grid or eta without a table is
+    refused with the key, the limit and the fix."""
+    d = copy.deepcopy(bases["lubricated"])
+    d["lubrication"]["unforced_wall_rows"] = 1
+    plain = parse_scene(d)
+    neck = parse_scene(_set(d, ("lubrication", "neck_cells_per_radius"), 50.0))
+    assert neck.hash() != plain.hash() and neck != plain
+    assert neck.lubrication.neck_cells_per_radius == 50.0
+    bad = {
+        ("lubrication", "neck_cells_per_radius", 40.0): "measured for neck_cells_per_radius in",
+        ("lubrication", "unforced_wall_rows", 0): "measured with 1 unforced wall row",
+        ("grid", "cells_per_diameter", 40.0): "measured on 10 to 30 cells per diameter",
+        ("grid", "wall_band", True): "set neck_cells_per_radius = 0 or [grid] wall_band",
+        ("contact", "eta", 0.02): "needs eta <= 0.01125",
+    }
+    for (table, key, value), says in bad.items():
+        with pytest.raises(SceneError) as err:
+            parse_scene(_set(_set(d, ("lubrication", "neck_cells_per_radius"), 50.0),
+                             (table, key), value))
+        assert "[lubrication] neck_cells_per_radius = " in str(err.value), (key, err.value)
+        assert says in str(err.value), (key, err.value)
 
 
 def test_hash_ignores_source_and_warnings_and_int_vs_float():

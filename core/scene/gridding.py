@@ -21,12 +21,19 @@ if TYPE_CHECKING:
 
 def grid_shape(scene: Scene) -> tuple[int, int]:
     """(nx, ny) of the grid the scene declares, computed without building it."""
-    (nx, _), (ny, _) = axis_counts(scene.grid, scene.domain, scene.body, scene.contact)
+    (nx, _), (ny, _) = axis_counts(scene.grid, scene.domain, scene.body, scene.contact,
+                                   neck_cells_per_radius(scene.lubrication))
     return nx, ny
 
 
-def axis_counts(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact | None
-                ) -> tuple[tuple[int, float], tuple[int, float]]:
+def neck_cells_per_radius(lub) -> float:
+    """The x cells per radius over the neck of a film correction's grid (``[lubrication]
+    neck_cells_per_radius``; 0: none, and without [lubrication])."""
+    return float(lub.neck_cells_per_radius) if lub is not None else 0.0
+
+
+def axis_counts(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact | None,
+                neck_cells: float = 0.0) -> tuple[tuple[int, float], tuple[int, float]]:
     """``((nx, x_end), (ny, y_end))``: the cells along x and y and where the bands end (in
     domain coordinates; the domain's end for a uniform grid). Raises ValueError (with the
     reason) when an axis cannot be closed at the ratio; a rebound grid needs the body and
@@ -39,7 +46,7 @@ def axis_counts(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact
     (nx, px), (ny, py) = g.rebound_cell_counts(
         body.radius, contact.eta, dom.width, dom.height, body.y - dom.y_min,
         grid.cells_per_diameter, grid.gap_cells, grid.x_gap_cells_per_radius, grid.ratio,
-        grid.has_wall_band)
+        grid.has_wall_band, neck_cells)
     return (nx, px + dom.x_min), (ny, py + dom.y_min)
 
 
@@ -91,7 +98,8 @@ def build_grid(scene: Scene) -> g.Grid:
     b, c = scene.body, scene.contact
     g0 = g.rebound_grid(b.radius, c.eta, d.width, d.height, b.y - d.y_min,
                         gs.cells_per_diameter, gs.gap_cells, gs.x_gap_cells_per_radius,
-                        gs.ratio, bc_x, bc_y, gs.has_wall_band)
+                        gs.ratio, bc_x, bc_y, gs.has_wall_band,
+                        neck_cells_per_radius(scene.lubrication))
     if d.x_min == 0.0 and d.y_min == 0.0:
         return g0
     return g.Grid(g.Axis(g0.x.faces + d.x_min, *bc_x), g.Axis(g0.y.faces + d.y_min, *bc_y))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from core.film import check_neck_band
 from core.scene.gridding import axis_counts, coarsen_hint, film_spacing, format_bytes, wall_spacing
 from core.scene.model import symmetry_sides, viscosity_from_stokes
 from core.scene.schema import (
@@ -200,6 +201,20 @@ def _check_lubrication(lub: Lubrication, grid: GridSpec | None, dom: Domain | No
                    "[lubrication]")
         return
     delta = film_spacing(grid, dom, body, contact)
+    if lub.neck_cells_per_radius > 0.0:
+        if grid.kind != "rebound" or grid.has_wall_band:
+            err.append(f"[lubrication] neck_cells_per_radius = {lub.neck_cells_per_radius:g}: "
+                       'refines x over the neck of a rebound grid without the wall band '
+                       '([grid] kind = "rebound", wall_band = false); this grid has '
+                       + ("the wall band" if grid.kind == "rebound" else
+                          f'kind = "{grid.kind}"')
+                       + ": set neck_cells_per_radius = 0 or [grid] wall_band = false")
+        else:
+            try:
+                check_neck_band(lub.neck_cells_per_radius, 2.0 * body.radius / delta,
+                                contact.eta, lub.unforced_wall_rows)
+            except ValueError as e:
+                err.append(f"[lubrication] {e}")
     gap_a = lub.activation_cells * delta
     eta_r = contact.eta * body.radius
     where = (f"the activation gap activation_cells x Delta = {lub.activation_cells:g} x "

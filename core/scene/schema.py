@@ -172,6 +172,7 @@ class Lubrication:
     activation_cells: float = 4.0
     unforced_wall_rows: int = 1
     film_inertia: bool = True
+    neck_cells_per_radius: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -424,6 +425,15 @@ _LUBRICATION = Table(
              "above the contact wall, so the fluid can leave a gap the grid does not resolve "
              "(the correction carries the film there; Kempe & Froehlich 2012); 0 forces them "
              "as elsewhere. The rows must lie below the activation gap"),
+     Key("neck_cells_per_radius", _F, 0.0, lo=0.0, hi=400.0,
+         doc="on a rebound grid without the wall band ([grid] wall_band = false), x cells per "
+             "radius over the lubrication neck |x| < 0.3 R (0: the body's cells there too). "
+             "The correction models the film's normal viscous force, not the fluid squeezed "
+             "sideways out of the neck and back during a contact, which the body's cells "
+             "make dissipate (coarse-rebound, T-CRB-4). The film's resolved share r(s) is "
+             "then that grid's: measured for 50, on 10 to 30 cells per diameter, eta <= "
+             "0.01125 and unforced_wall_rows = 1 (core.film.NECK_RESOLVED_FRACTION); "
+             "anything else is refused"),
      Key("film_inertia", _B, True,
          doc="the body carries the film's inertia the grid does not resolve below the "
              "activation gap: the wall's share of potential flow's added mass, (C(h) - 1) "

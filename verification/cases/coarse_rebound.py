@@ -13,10 +13,16 @@ soft (``alpha = 4``), at a few of its points (St through the viscosity, ``St/St_
   across ``eta R`` are coarser than the corrected grids and hold up to 27 % too little of
   the film's force, ``density-ratio``'s calibration);
 * corrected: ``[grid] wall_band = false`` (near-wall cells of the body band's size, ``Delta
-  = 2R/cpd``, at ``cpd`` = 15, 21 and 30 cells per diameter) and ``[lubrication]`` (the
-  defaults: Jeffrey & Onishi's force below 4 cells of gap, less the share the grid resolves,
-  with the film's unresolved inertia; the first cell row at the wall unforced,
-  ``core/film.py``; ``verification.rebound_study.corrected_scene``).
+  = 2R/cpd``, at ``cpd`` = 15, 21 and 30 cells per diameter), x cells ``R/50`` over the
+  neck ``|x| < 0.3 R`` (``[lubrication] neck_cells_per_radius = 50``; no band finer than the
+  body's in y), and ``[lubrication]`` (the defaults: Jeffrey & Onishi's force below 4 cells
+  of gap, less the share the grid resolves, with the film's unresolved inertia; the first
+  cell row at the wall unforced, ``core/film.py``; ``verification.rebound_study.
+  corrected_scene``). The neck band: in a contact the fluid squeezed sideways out of the
+  neck (half-width ``sqrt(2 eta) R``, one body cell at 15 cells per diameter) must reverse
+  with the body in ~11 us; on the body's cells that lateral flow dissipates, and the
+  correction, which models the film's normal viscous force only, cannot carry it (T-CRB-4:
+  the contact part against the neck's x cells).
 
 Both are the same physical problem (same fluid, body, release and contact), so ``e``,
 ``V_c/V_t`` and ``-V_r/V_c`` are compared point by point, at the same viscosity.
@@ -48,6 +54,15 @@ Checks (issue 17's criteria).
 
 Where ``e`` misses, the tables split it into the approach ``V_c/V_t`` and the contact
 ``-V_r/V_c``, so the report says which part misses.
+
+Diagnostic (reported, no criterion; ``neck_study``). T-CRB-4: at one point (``alpha = 1``,
+26.5 St_c, where the contact part dominates ``e``) the corrected 15 cells/D rebound without
+and with the neck band, and in the full tier the uncorrected DNS with the resolved wall
+band, 15 cells/D body cells and x cells ``R/7.5`` (none finer than the body's), ``R/25``,
+``R/50`` and ``R/100`` over the neck: the contact part follows the neck's x cells alone
+(the band's ``R/50`` is where it has converged to the resolved value within ~0.002). The
+time-step check runs the corrected grid without the band (its forced-row variant has no
+``r(s)`` table with the band).
 """
 
 from __future__ import annotations
@@ -64,9 +79,19 @@ from verification.case import register
 ETA = 0.01
 _COMMON = {"eta": ETA, "points": {1.0: [0.75, 1.25, 2.5, 6.0, 26.5], 4.0: [2.5, 6.0, 26.5]},
            "cells_per_diameter": [15.0, 21.0, 30.0], "tolerance": 0.02, "speedup": 5.0,
+           # x cells per radius over the neck of the corrected grids ([lubrication]
+           # neck_cells_per_radius): the lateral neck flow of a contact, which the
+           # correction does not model, dissipates on the body's cells (core/film.py)
+           "neck_cells_per_radius": 50.0,
            "dt_check": {"alpha": 1.0, "ratio": 2.5, "cells_per_diameter": 15.0,
                         "steps_per_contact": [40, 80, 160], "unforced_wall_rows": [1, 0]},
            "dt_tolerance": 0.02,
+           # T-CRB-4: the contact part against the x cells over the neck at one point, the
+           # corrected 15 cells/D without and with the band (and in the full tier, the
+           # uncorrected DNS with the resolved wall band and 15 cells/D body cells, at these
+           # x cells per radius over the neck: what the band's resolution is chosen from)
+           "neck_study": {"alpha": 1.0, "ratio": 26.5, "cells_per_diameter": 15.0,
+                          "corrected_neck": [0.0, 50.0], "uncorrected_x_cells_per_radius": []},
            # the speedup's clock: one point timed resolved and corrected in the same worker,
            # one run after the other (a cached run's CPU time is that of the hour it ran)
            "timing_point": {"alpha": 1.0, "ratio": 2.5}}
@@ -77,7 +102,9 @@ _COMMON = {"eta": ETA, "points": {1.0: [0.75, 1.25, 2.5, 6.0, 26.5], 4.0: [2.5, 
 PARAMS = {"quick": {**_COMMON, "base": "quick", "resolved_grid": "seed",
                     "points": {1.0: [0.75, 1.25, 2.5, 6.0, 26.5], 4.0: [6.0]},
                     "dt_check": {**_COMMON["dt_check"], "resolved_grid": {}}},
-          "full": {**_COMMON, "base": "full", "resolved_grid": {}}}
+          "full": {**_COMMON, "base": "full", "resolved_grid": {},
+                   "neck_study": {**_COMMON["neck_study"],
+                                  "uncorrected_x_cells_per_radius": [7.5, 25.0, 50.0, 100.0]}}}
 
 
 def resolved_overrides(spec: Any) -> dict[str, Any]:
@@ -117,12 +144,18 @@ def run(ctx):
     base = RS.base_scene(p["base"])
     st_c = float(M.critical_stokes(p["eta"]))
     pts = [(float(a), float(k)) for a, ks in sorted(p["points"].items()) for k in ks]
+    q = p["neck_study"]
+    if (float(q["alpha"]), float(q["ratio"])) not in pts:  # refused before any run
+        raise ValueError(f"neck_study: the point (alpha {q['alpha']}, {q['ratio']} St_c) is not "
+                         f"among the case's points {pts}")
     over = resolved_overrides(p["resolved_grid"])
     resolved = [RS.st_scene(base, k * st_c, p["eta"], a, **over) for a, k in pts]
     grids = [float(c) for c in p["cells_per_diameter"]]
     # the corrected runs from the tier's scene itself (its band settings do not apply to them)
     plain = [RS.st_scene(base, k * st_c, p["eta"], a) for a, k in pts]
-    coarse = {c: [RS.corrected_scene(s, c) for s in plain] for c in grids}
+    neck = float(p.get("neck_cells_per_radius", 0.0))
+    coarse = {c: [RS.corrected_scene(s, c, neck_cells_per_radius=neck) for s in plain]
+              for c in grids}
     runs = RS.runs_of(resolved + [s for c in grids for s in coarse[c]], ctx, "coarse-rebound")
     n = len(pts)
     res_runs = runs[:n]
@@ -134,7 +167,68 @@ def run(ctx):
     paired = _paired_cpu(ctx, p, base, st_c, grids)
     _comparison(ctx, p, pts, res_runs, by_grid, st_c, paired)
     _dt_check(ctx, p, base, st_c)
+    _neck_study(ctx, p, base, st_c, pts, res_runs)
     _figure(ctx, pts, res_runs, by_grid)
+
+
+def _neck_study(ctx, p, base, st_c, pts, res_runs) -> None:
+    """T-CRB-4: the contact part ``-V_r/V_c`` at one point against the x cells over the
+    neck: the corrected grid without and with the neck band, and (``uncorrected_x_cells_per_
+    radius``) the uncorrected DNS on the resolved wall band with the corrected grid's body
+    cells, which tells the neck's x cells from everything else."""
+    q = p["neck_study"]
+    a, k, cpd = float(q["alpha"]), float(q["ratio"]), float(q["cells_per_diameter"])
+    point = RS.st_scene(base, k * st_c, p["eta"], a)
+    scenes, labels = [], []
+    for n in q["corrected_neck"]:
+        scenes.append(RS.corrected_scene(point, cpd, neck_cells_per_radius=float(n)))
+        labels.append(("corrected", float(n)))
+    for n in q["uncorrected_x_cells_per_radius"]:
+        scenes.append(RS.st_scene(base, k * st_c, p["eta"], a,
+                                  **{**resolved_overrides(p["resolved_grid"]),
+                                     "grid.cells_per_diameter": cpd,
+                                     "grid.x_gap_cells_per_radius": float(n)}))
+        labels.append(("uncorrected", float(n)))
+    runs = RS.runs_of(scenes, ctx, "coarse-rebound, neck study")
+    ref = res_runs[pts.index((a, k))]
+    part = {lab: (r.minus_Vr_over_Vc if r.rebounded else math.nan)
+            for lab, r in zip(labels, runs, strict=True)}
+    r_ref = ref.minus_Vr_over_Vc if ref.rebounded else math.nan
+    rows = []
+    for (kind, n), r in zip(labels, runs, strict=True):
+        h_over_r = 2.0 / cpd if (kind == "corrected" and n == 0.0) else min(1.0 / n, 2.0 / cpd)
+        what = (f"corrected, {cpd:g} cells/D" + (", neck band" if n else "")
+                if kind == "corrected" else
+                f"uncorrected, {cpd:g} cells/D body, resolved wall band")
+        rows.append([what, h_over_r, part[(kind, n)], part[(kind, n)] - r_ref, e_or_zero(r),
+                     r.cpu_time_s])
+        tag = f"{kind}_x{n:g}" if kind == "uncorrected" else f"corrected_neck{n:g}"
+        ctx.metric(f"neck_contact_part_{tag}", part[(kind, n)])
+    rows.append(["resolved (the reference)", math.nan, r_ref, 0.0, e_or_zero(ref),
+                 ref.cpu_time_s])
+    ctx.metric("neck_contact_part_resolved", r_ref)
+    ctx.table("T-CRB-4", f"The contact part -V_r/V_c against the x cells over the neck "
+              f"(|x| < 0.3 R), alpha = {a:g}, {k:g} St_c: the corrected grid without and with "
+              "the neck band ([lubrication] neck_cells_per_radius), and the uncorrected DNS "
+              "with the resolved wall band and the corrected grid's body cells; 'd' = this - "
+              "resolved", ["run", "x cells over the neck / R", "-V_r/V_c", "d -V_r/V_c", "e",
+                           "CPU time (s)"], rows)
+    unc = [(n, part[("uncorrected", n)]) for n in q["uncorrected_x_cells_per_radius"]]
+    c0, c1 = part.get(("corrected", 0.0)), part.get(("corrected", 50.0))
+    text = []
+    if c0 is not None and c1 is not None:
+        text.append(f"corrected {cpd:g} cells/D: {c0:.4f} without the neck band, {c1:.4f} "
+                    f"with it, against {r_ref:.4f} resolved")
+    if len(unc) > 1:
+        rising = all(b[1] >= a_[1] for a_, b in zip(unc, unc[1:], strict=False))
+        text.append("uncorrected with the resolved wall band, x cells R/" + ", R/".join(
+            f"{n:g}" for n, _ in unc) + " over the neck: " + ", ".join(
+            f"{v:.4f}" for _, v in unc) + (" (rising toward the resolved value as the "
+                                           "neck's x cells shrink)" if rising else
+                                           " (not monotone in the neck's x cells)"))
+    if text:
+        ctx.note("Contact part -V_r/V_c at the neck study's point (T-CRB-4): "
+                 + "; ".join(text) + ".")
 
 
 def _paired_cpu(ctx, p, base, st_c, grids) -> dict[float, float]:
@@ -147,10 +241,12 @@ def _paired_cpu(ctx, p, base, st_c, grids) -> dict[float, float]:
     q = p["timing_point"]
     a, k = float(q["alpha"]), float(q["ratio"])
     plain = RS.st_scene(base, k * st_c, p["eta"], a)
-    warm = RS.corrected_scene(plain, grids[0]).with_overrides(**{"run.max_steps": 20})
+    neck = float(p.get("neck_cells_per_radius", 0.0))
+    warm = RS.corrected_scene(plain, grids[0], neck_cells_per_radius=neck).with_overrides(
+        **{"run.max_steps": 20})
     scenes = [warm, RS.st_scene(base, k * st_c, p["eta"], a,
                                 **resolved_overrides(p["resolved_grid"]))]
-    scenes += [RS.corrected_scene(plain, c) for c in grids]
+    scenes += [RS.corrected_scene(plain, c, neck_cells_per_radius=neck) for c in grids]
     res = run_sweep(scenes, workers=1, fresh=True, cache_dir=None,
                     progress=bool(getattr(ctx, "progress", False)),
                     desc="coarse-rebound, paired timing")

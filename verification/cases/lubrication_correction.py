@@ -51,6 +51,18 @@ activation (in cells and in R) that would meet it on that grid
 (``activation_needed_cells_cpd<N>``; NaN where no activation would, because the correction
 itself misses by more than the tolerance below it).
 
+The neck band (T-LUBC-6). A corrected rebound may refine x over the neck
+(``[lubrication] neck_cells_per_radius``: the lateral flow of a contact, ``core/film.py``).
+Its ``r`` depends on the grid as well as on ``s``, so ``core/film.py`` holds one table per
+measured grid (``NECK_RESOLVED_FRACTION``, 10-30 cells per diameter) and interpolates in the
+cell size between them. The same gaps on that grid (``verification.film_calibration.
+neck_gap_grid``) at ``neck_grid``'s cells per diameter, one measured (15, coarse-rebound's)
+and one between two measured grids (25, between 21 and 28; the full tier adds 18): where the
+correction acts (below ``h_a``) the corrected error <= 0.03
+(``neck_max_rel_error_where_corrected``), and ``neck_max_fraction_deviation`` = ``max
+|r_grid - r_table|`` over every gap <= 0.01, as for square cells: the table and its
+interpolation in the cell size on a grid it was not measured on.
+
 Diagnostics (reported, no criterion). T-LUBC-4 (``max_rel_error_offset_disc_cpd<N>``,
 ``zero_error_offset_*``): the gaps at and above the activation gap again, with the forced
 disc 0.28 cells larger than the body (``offset_disc_cells``; the full tier adds 0.25 and
@@ -73,11 +85,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from core.film import FilmCorrection, resolved_fraction
+from core.film import (
+    NECK_HALF_WIDTH,
+    NECK_RESOLVED_FRACTION,
+    FilmCorrection,
+    resolved_fraction,
+)
 from theory.lubrication import jeffrey_onishi
 from verification.case import register
+from verification.film_calibration import neck_gap_grid, uniform_gap_grid
 from verification.film_calibration import resolved_fraction as calibration_fraction
-from verification.film_calibration import uniform_gap_grid
 from verification.ibm_setups import steady_force, wall_grid
 
 GAPS = [1.001, 1.005, 1.01, 1.05, 1.1, 1.5, 2.0]
@@ -98,6 +115,8 @@ _COMMON = {
     "offset_disc_cells": 0.28, "offset_sweep_cells": [],
     "resolved_film_grid": {"cells_per_diameter": 20, "film_cells": 10, "ratio": 1.2,
                            "d_over_a": [2.0, 1.1]},
+    # T-LUBC-6: the neck band's tables, on a measured grid and between two measured ones
+    "neck_grid": {"neck_cells_per_radius": 50.0, "cells_per_diameter": [15, 25]},
 }
 PARAMS = {
     "quick": {**_COMMON, "cells_per_diameter": [15, 30],
@@ -108,7 +127,8 @@ PARAMS = {
     # measured 0.2768 against 0.2768 cells with 0.25 and 0.3 at 15 cells/D, d/a = 2, and
     # 0.2613 against 0.2618 at 30, d/a = 2; and it keeps the tier's cost)
     "full": {**_COMMON, "cells_per_diameter": [15, 30, 45, 60],
-             "interpolation_check": [15, 30, 45, 60], "offset_sweep_cells": [0.25, 0.3]},
+             "interpolation_check": [15, 30, 45, 60], "offset_sweep_cells": [0.25, 0.3],
+             "neck_grid": {"neck_cells_per_radius": 50.0, "cells_per_diameter": [15, 18, 25]}},
 }
 
 
@@ -222,8 +242,67 @@ def run(ctx):
     dev = _universality(ctx, grids, p, utol)
     _figure(ctx, grids, acts_all, n_crit, tol, utol, dev)
     _notes(ctx, grids, summary, n_crit, tol, dev)
+    _neck_grids(ctx, p, n_crit, tol, utol)
     _offset_disc(ctx, grids, p, n_crit, tol)
     ctx.timing("wall_time_s_case", time.perf_counter() - t_start)
+
+
+def _neck_grids(ctx, p, n_crit, tol, utol):
+    """T-LUBC-6: the gaps on corrected grids with the neck band, against the band's tables
+    (``core.film.neck_resolved_fraction``: measured per grid, interpolated between)."""
+    q = p["neck_grid"]
+    n_neck = float(q["neck_cells_per_radius"])
+    rows, worst_dev, worst_corr = [], (0.0, math.nan, math.nan), 0.0
+    for cpd in q["cells_per_diameter"]:
+        spacing = 2.0 / float(cpd)
+        film = FilmCorrection(mu=1.0, radius=1.0, eta=float(p["eta"]), spacing=spacing,
+                              activation_cells=float(n_crit),
+                              unforced_wall_rows=int(p["unforced_wall_rows"]),
+                              neck_cells_per_radius=n_neck)
+        measured = (int(cpd), n_neck) in NECK_RESOLVED_FRACTION
+        acting, above = [], []
+        for d in p["d_over_a"]:
+            gap, jo = d - 1.0, float(jeffrey_onishi(d))
+            g = neck_gap_grid(d, spacing, n_neck, box=float(p["box"]), ratio=float(p["ratio"]))
+            F, info, _, _ = steady_force(g, 0.0, d, V, dt=float(p["dt"]),
+                                         unforced_wall_rows=int(p["unforced_wall_rows"]))
+            if info["gmres_info"] != 0:
+                raise RuntimeError(f"GMRES did not converge at d/a = {d} on the neck grid of "
+                                   f"{cpd} cells/D (info {info['gmres_info']})")
+            s = gap / spacing
+            r_table = film.resolved(s)
+            err = F / jo - 1.0
+            err_c = corrected_force(F, film, gap, V) / jo - 1.0
+            active = gap < film.activation_gap
+            (acting if active else above).append(abs(err_c))
+            dev = F / jo - r_table
+            if abs(dev) > worst_dev[0]:
+                worst_dev = (abs(dev), cpd, d)
+            rows.append([cpd, "measured" if measured else "interpolated", d, s, F / jo,
+                         r_table, dev, err, err_c, "yes" if active else "no",
+                         info["iterations"]])
+        e_act, e_above = max(acting, default=math.nan), max(above, default=math.nan)
+        worst_corr = max(worst_corr, max(acting, default=0.0))
+        ctx.metric(f"neck_max_rel_error_where_corrected_cpd{cpd}", e_act)
+        ctx.metric(f"neck_max_rel_error_above_activation_cpd{cpd}", e_above)
+    ctx.metric("neck_max_rel_error_where_corrected", worst_corr)
+    ctx.metric("neck_max_fraction_deviation", worst_dev[0])
+    ctx.check("neck_max_rel_error_where_corrected", worst_corr, "<=", tol)
+    ctx.check("neck_max_fraction_deviation", worst_dev[0], "<=", utol)
+    ctx.table("T-LUBC-6", f"The neck band ([lubrication] neck_cells_per_radius = {n_neck:g}: "
+              f"x cells R/{n_neck:g} over |x| < {NECK_HALF_WIDTH:g} R, square cells Delta = "
+              "2R/cells-per-diameter elsewhere near the gap): the frozen-gap force against "
+              "the band's table r(s) of core/film.py (measured on that grid, or interpolated "
+              "in the cell size between two measured grids) and against Jeffrey & Onishi, "
+              f"without and with the correction (n_a = {n_crit:g})",
+              ["cells/D", "table", "d/a", "s = h/Delta", "r grid", "r table",
+               "r grid - r table", "rel error, no correction", "rel error, corrected",
+               "correction acts", "GMRES its"], rows, float_format="{:.5g}")
+    ctx.note(f"Neck band (T-LUBC-6): where the correction acts the corrected error is at most "
+             f"{worst_corr:.3g}; the table (with its interpolation between measured grids) "
+             f"matches the grid's r to {worst_dev[0]:.3g} (at {worst_dev[1]} cells/D, d/a = "
+             f"{worst_dev[2]:g}). Above the activation gap the error is the grid's own, as on "
+             "square cells (T-LUBC-6's uncorrected column).")
 
 
 def zero_error_offset(offsets: Sequence[float], errors: Sequence[float]) -> float:

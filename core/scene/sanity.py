@@ -236,12 +236,19 @@ def _check_lubrication(lub: Lubrication, grid: GridSpec | None, dom: Domain | No
                    f"the cells at the gap to at most R/activation_cells = "
                    f"{body.radius / lub.activation_cells:.4g} m, or lower activation_cells")
     else:
+        hint = ""
+        if lub.neck_cells_per_radius == 0.0 and not grid.has_wall_band:
+            hint = ("; without it the contact's neck flow dissipates on the body's cells "
+                    "(coarse-rebound, T-CRB-4): [lubrication] neck_cells_per_radius = 50 "
+                    "resolves it")
         warn.append("[lubrication]: experimental: its calibration (the grid's resolved "
                     "share of the film force, measured on the frozen-gap problem) holds for "
-                    "a body at rest; a corrected rebound's e is within 0.0225 of the "
-                    "resolved DNS on 15 cells per diameter, 0.0137 on 21, 0.0107 on 30 "
-                    "(max |e_corr - e_resolved|, report v0.11.0, coarse-rebound; "
-                    "scenes/README.md, issue 17)")
+                    "a body at rest; with the neck band (neck_cells_per_radius = 50) a "
+                    "corrected rebound's e is within 0.0196 of the resolved DNS on 15 cells "
+                    "per diameter, 0.0129 on 21 and 0.0133 on 30, without it within 0.0225, "
+                    "0.0137 and 0.0107 (max |e_corr - e_resolved| over coarse-rebound's "
+                    "quick points, reports v0.13.0 and v0.12.1; scenes/README.md, issue 17)"
+                    + hint)
 
 
 def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact | None,

@@ -39,6 +39,7 @@ MOTIONS = ("free", "prescribed", "fixed", "oscillating")
 DOFS = ("x", "y", "rotation")
 FILM_SUBSTEP_GAP = 0.05  # a film sub-step moves the gap by at most this share of h - eta R
 FILM_MAX_SUBSTEPS = 100_000
+FILM_CONTACT_SUBSTEPS = 16  # contact_damping = "gap": a contact step's sub-steps, c at mid gap
 
 
 @dataclass(frozen=True)
@@ -200,8 +201,13 @@ class RigidDisc:
                 if record:
                     self.events.append(ContactEvent("onset", t, y, v, k, t_h))
                 continue
-            c_film = self.film.coefficient(0.0) if self.film is not None else 0.0
-            tau, d_end, v_end, left = _oscillator(y - y0, v, fy, m, k, cn + c_film, remaining)
+            if self.film is not None and self.film.contact_damping == "gap":
+                tau, d_end, v_end, left = _film_contact(y - y0, v, fy, m, k, cn, self.film,
+                                                        remaining)
+            else:
+                c_film = self.film.coefficient(0.0) if self.film is not None else 0.0
+                tau, d_end, v_end, left = _oscillator(y - y0, v, fy, m, k, cn + c_film,
+                                                      remaining)
             y, v = y0 + d_end, v_end
             t += tau
             remaining -= tau
@@ -212,6 +218,30 @@ class RigidDisc:
                 self.events.append(ContactEvent("end", t, y, v, k))
             k, cn = 0.0, 0.0
         return y, v, replace(s, in_contact=in_contact, k_n=k, c_n=cn)
+
+
+def _film_contact(d0: float, v0: float, f: float, m: float, k: float, cn: float,
+                  film: FilmCorrection, dt: float):
+    """The contact phase (as :func:`_oscillator`) with the film's damping at the actual gap,
+    ``c(eta R + delta_n)`` (``[lubrication] contact_damping = "gap"``,
+    :meth:`FilmCorrection.contact_coefficient`): in :data:`FILM_CONTACT_SUBSTEPS` sub-steps,
+    each exact for ``c`` frozen at its mid gap (a half sub-step with ``c`` at its start
+    predicts that gap)."""
+    used, d, v = 0.0, d0, v0
+    sub = dt / FILM_CONTACT_SUBSTEPS
+    for _ in range(FILM_CONTACT_SUBSTEPS + 1):
+        tau = min(sub, dt - used)
+        if tau <= 0.0:
+            break
+        c = cn + film.contact_coefficient(d)
+        _, d_mid, _, _ = _oscillator(d, v, f, m, k, c, 0.5 * tau)
+        c = cn + film.contact_coefficient(d_mid)
+        t1, d1, v1, left = _oscillator(d, v, f, m, k, c, tau)
+        used += t1
+        if left:
+            return used, 0.0, v1, True
+        d, v = d1, v1
+    return dt, d, v, False
 
 
 def _film_flight(y: float, v: float, f: float, m: float, film: FilmCorrection, y_wall: float,

@@ -14,8 +14,14 @@ correction adds what is missing and nothing the grid already has:
     F_film(h, V) = -c(h) V,   c(h) = mu f(h_e/R) (1 - r(h_e/Delta)),  h_e = max(h, eta R),
 
 below the activation gap ``h_a = n_a Delta`` (``activation_cells``), zero above it. It
-saturates at the contact cut-off ``eta R``: in contact the film's damping stays ``c(eta R)``
-and the spring takes over, as in the seed. Normal motion only: the scene must move the body
+saturates at the contact cut-off ``eta R``: by default (``contact_damping = "cutoff"``) in
+contact the film's damping stays ``c(eta R)`` and the spring takes over, as in the seed.
+With ``contact_damping = "gap"`` it acts in contact at the actual gap ``eta R + delta_n``
+(``delta_n <= 0`` the spring's compression; :meth:`FilmCorrection.contact_coefficient`), as
+the resolved DNS's film does: the fluid does not know the cut-off. Saturated, a soft
+contact (``alpha = 4``), whose gap closes well below ``eta R``, keeps 0.017-0.020 more of
+its speed than the resolved DNS once the grid no longer over-dissipates the contact (the
+neck band below; ``coarse-rebound``). Normal motion only: the scene must move the body
 along y alone (the tangential and rotational film forces are not corrected).
 
 The body integrates it in sub-steps in the gap and as a constant damping during contact
@@ -219,6 +225,7 @@ NECK_RESOLVED_FRACTION = {
     ),
 }
 MODELS = ("jeffrey-onishi",)
+CONTACT_DAMPINGS = ("cutoff", "gap")
 
 
 def _resolved_fraction_function(table):
@@ -324,6 +331,7 @@ class FilmCorrection:
     unforced_wall_rows: int = 1
     rho_f: float = 0.0  # the fluid's density for the film's inertia (0: none)
     neck_cells_per_radius: float = 0.0  # the grid's neck band (0: square cells there)
+    contact_damping: str = "cutoff"  # in contact: c(eta R) ("cutoff") or c(actual gap) ("gap")
 
     def __post_init__(self) -> None:
         for name in ("mu", "radius", "eta", "spacing", "activation_cells"):
@@ -338,6 +346,9 @@ class FilmCorrection:
                              f" r(s) is measured for {sorted(RESOLVED_FRACTION)}")
         if self.neck_cells_per_radius > 0.0:
             self._check_neck()
+        if self.contact_damping not in CONTACT_DAMPINGS:
+            raise ValueError(f"FilmCorrection.contact_damping = {self.contact_damping!r}: one "
+                             f"of {CONTACT_DAMPINGS}")
         if not self.cutoff < self.activation_gap:
             raise ValueError(f"the activation gap {self.activation_gap:.3g} m is not above "
                              f"the cut-off eta R = {self.cutoff:.3g} m")
@@ -356,6 +367,14 @@ class FilmCorrection:
             return neck_resolved_fraction(s, self.cells_per_diameter,
                                           self.neck_cells_per_radius)
         return resolved_fraction(s, self.unforced_wall_rows)
+
+    def contact_coefficient(self, delta_n: float) -> float:
+        """The film's damping (N s/m^2) in contact at the actual gap ``h = eta R + delta_n``
+        (``delta_n <= 0``; ``h`` floored at ``1e-3 eta R``), not saturated (``contact_damping
+        = "gap"``)."""
+        h = max(self.cutoff + min(delta_n, 0.0), 1e-3 * self.cutoff)
+        f = FORCES["jeffrey-onishi"][0](h / self.radius)
+        return self.mu * f * (1.0 - self.resolved(h / self.spacing))
 
     @property
     def cutoff(self) -> float:

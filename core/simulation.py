@@ -735,7 +735,8 @@ def _film_of(scene, mu: float) -> FilmCorrection | None:
                           activation_cells=lub.activation_cells,
                           unforced_wall_rows=lub.unforced_wall_rows,
                           rho_f=scene.fluid.density if lub.film_inertia else 0.0,
-                          neck_cells_per_radius=float(lub.neck_cells_per_radius))
+                          neck_cells_per_radius=float(lub.neck_cells_per_radius),
+                          contact_damping=lub.contact_damping)
 
 
 def _plain(x: Any) -> Any:

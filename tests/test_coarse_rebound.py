@@ -69,6 +69,9 @@ def test_the_corrected_grids_have_the_neck_band_and_the_study_point_is_a_case_po
         s = RS.corrected_scene(base, cpd, neck_cells_per_radius=p["neck_cells_per_radius"])
         assert s.lubrication.neck_cells_per_radius == 50.0 and s.grid.wall_band is False
         assert s.hash() != RS.corrected_scene(base, cpd).hash()
+    assert p["contact_damping"] == "gap"
+    s = C._corrected(p, base, 15.0)
+    assert (s.lubrication.neck_cells_per_radius, s.lubrication.contact_damping) == (50.0, "gap")
     q = p["neck_study"]
     assert q["ratio"] in p["points"][q["alpha"]]
     assert 0.0 in q["corrected_neck"] and p["neck_cells_per_radius"] in q["corrected_neck"]

@@ -148,6 +148,43 @@ def test_in_contact_the_films_damping_joins_the_spring():
     assert end.v / onset.v == pytest.approx(-math.exp(-gamma * math.pi / wd), rel=1e-6)
 
 
+@pytest.mark.parametrize("alpha", [1.0, 4.0])
+def test_in_contact_at_the_actual_gap_the_films_damping_follows_the_gap(alpha):
+    """``contact_damping = "gap"``: in contact the dashpot is ``c(eta R + delta_n)``. The exit
+    speed is the ODE's ``m x'' = -k x - c(eta R + x) x'`` (solved finely here) to 2e-4, and
+    below the saturated oscillator's (the gap closes below eta R, where c is larger): more
+    so for the soft contact, whose gap closes further."""
+    corr = FilmCorrection(mu=MU, radius=R, eta=ETA, spacing=2 * R / 15, activation_cells=4.0,
+                          contact_damping="gap")
+    contact = SpringContact(eta=ETA, alpha=alpha, youngs_modulus=3e9, wall_y=0.0)
+    disc = RigidDisc(radius=R, density=8000.0, rho_f=1000.0, contact=contact, film=corr)
+    y0 = (1 + ETA) * R
+    s = BodyState(t=0.0, x=0.0, y=y0 + 1e-9, theta=0.0, u=0.0, v=-0.2, omega=0.0)
+    while len(disc.events) < 2 and s.t < 0.05:
+        s = disc.advance(s, 2e-6, np.full(3, 0.0) + [0, disc.buoyant_weight, 0])
+    onset, end = disc.events[:2]
+    m, k = disc.mass, onset.k_n
+    assert corr.contact_coefficient(0.0) == corr.coefficient(0.0)  # at eta R: the same
+    assert corr.contact_coefficient(-0.5 * corr.cutoff) > corr.coefficient(0.0)
+
+    def rhs(t, z):
+        return [z[1], (-k * z[0] - corr.contact_coefficient(z[0]) * z[1]) / m]
+
+    def back(t, z):
+        return z[0]
+    back.terminal, back.direction = True, 1
+    sol = solve_ivp(rhs, (0.0, 10 * (end.t - onset.t)), [0.0, onset.v], events=back,
+                    rtol=1e-11, atol=1e-16, first_step=1e-12)
+    assert sol.t_events[0].size == 1
+    assert end.v / onset.v == pytest.approx(sol.y_events[0][0][1] / onset.v, rel=2e-4)
+    gamma = corr.coefficient(0.0) / (2 * m)
+    wd = math.sqrt(k / m - gamma**2)
+    assert -end.v / onset.v < math.exp(-gamma * math.pi / wd)
+    with pytest.raises(ValueError, match="contact_damping"):
+        FilmCorrection(mu=MU, radius=R, eta=ETA, spacing=2 * R / 15, activation_cells=4.0,
+                       contact_damping="actual")
+
+
 def test_the_resolved_fraction_is_the_grids_on_another_grid():
     """The table (measured at Delta = R/25) on a grid twice as coarse: r within 1.5 %."""
     from verification.film_calibration import resolved_fraction as measured

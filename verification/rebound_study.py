@@ -89,15 +89,18 @@ CORRECTION = {"model": "jeffrey-onishi", "activation_cells": 4.0, "unforced_wall
 
 
 def corrected_scene(scene: Any, cells_per_diameter: float, unforced_wall_rows: int = 1,
-                    neck_cells_per_radius: float = 0.0):
+                    neck_cells_per_radius: float = 0.0, contact_damping: str = "cutoff"):
     """``scene`` on the coarse grid of a corrected rebound: ``[grid] wall_band = false``
     (near-wall cells of the body band's size, ``2R/cpd``; with ``neck_cells_per_radius``,
     that many x cells per radius over the neck, ``[lubrication] neck_cells_per_radius``) and
     the sub-grid film correction (:data:`CORRECTION`, ``core/film.py``); fluid, body,
-    release and contact unchanged."""
+    release and contact unchanged; ``contact_damping``, the film's damping in contact
+    (``[lubrication] contact_damping``)."""
     lub = {**CORRECTION, "unforced_wall_rows": int(unforced_wall_rows)}
     if neck_cells_per_radius:
         lub["neck_cells_per_radius"] = float(neck_cells_per_radius)
+    if contact_damping != "cutoff":
+        lub["contact_damping"] = str(contact_damping)
     return scene.with_overrides(**{
         "grid.wall_band": False, "grid.cells_per_diameter": float(cells_per_diameter),
         "lubrication": lub})

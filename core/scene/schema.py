@@ -173,6 +173,7 @@ class Lubrication:
     unforced_wall_rows: int = 1
     film_inertia: bool = True
     neck_cells_per_radius: float = 0.0
+    contact_damping: str = "cutoff"
 
 
 @dataclass(frozen=True)
@@ -434,6 +435,13 @@ _LUBRICATION = Table(
              "then that grid's: measured for 50, on 10 to 30 cells per diameter, eta <= "
              "0.01125 and unforced_wall_rows = 1 (core.film.NECK_RESOLVED_FRACTION); "
              "anything else is refused"),
+     Key("contact_damping", _S, "cutoff", choices=("cutoff", "gap"),
+         doc="the film's damping while in contact: \"cutoff\" holds it at c(eta R), saturated "
+             "at the contact cut-off as issue 17 specifies; \"gap\" takes it at the actual gap "
+             "eta R + delta_n (floored at 1e-3 eta R), as the resolved DNS's film sees it. "
+             "Saturated, a soft contact keeps too much of its speed once the grid no longer "
+             "over-dissipates the contact (with the neck band): coarse-rebound runs \"gap\" "
+             "with neck_cells_per_radius = 50 (core/film.py)"),
      Key("film_inertia", _B, True,
          doc="the body carries the film's inertia the grid does not resolve below the "
              "activation gap: the wall's share of potential flow's added mass, (C(h) - 1) "

@@ -15,14 +15,18 @@ soft (``alpha = 4``), at a few of its points (St through the viscosity, ``St/St_
 * corrected: ``[grid] wall_band = false`` (near-wall cells of the body band's size, ``Delta
   = 2R/cpd``, at ``cpd`` = 15, 21 and 30 cells per diameter), x cells ``R/50`` over the
   neck ``|x| < 0.3 R`` (``[lubrication] neck_cells_per_radius = 50``; no band finer than the
-  body's in y), and ``[lubrication]`` (the defaults: Jeffrey & Onishi's force below 4 cells
-  of gap, less the share the grid resolves, with the film's unresolved inertia; the first
-  cell row at the wall unforced, ``core/film.py``; ``verification.rebound_study.
-  corrected_scene``). The neck band: in a contact the fluid squeezed sideways out of the
-  neck (half-width ``sqrt(2 eta) R``, one body cell at 15 cells per diameter) must reverse
-  with the body in ~11 us; on the body's cells that lateral flow dissipates, and the
+  body's in y), and ``[lubrication]`` (Jeffrey & Onishi's force below 4 cells of gap, less
+  the share the grid resolves, with the film's unresolved inertia; the first cell row at the
+  wall unforced; in contact the film's damping at the actual gap, ``contact_damping =
+  "gap"``; ``core/film.py``; ``verification.rebound_study.corrected_scene``). The neck
+  band: in a contact the fluid squeezed sideways out of the neck (half-width ``sqrt(2 eta)
+  R``, one body cell at 15 cells per diameter) must reverse with the body in ~11 us; on the
+  body's cells that lateral flow dissipates, and the
   correction, which models the film's normal viscous force only, cannot carry it (T-CRB-4:
-  the contact part against the neck's x cells).
+  the contact part against the neck's x cells). With that dissipation gone, the film's
+  damping saturated at ``c(eta R)`` left the soft contact (``alpha = 4``), whose gap closes
+  well below ``eta R``, 0.017-0.020 too fast on every grid (report v0.13.0): the resolved
+  DNS's film acts at the actual gap, and so does the correction here.
 
 Both are the same physical problem (same fluid, body, release and contact), so ``e``,
 ``V_c/V_t`` and ``-V_r/V_c`` are compared point by point, at the same viscosity.
@@ -60,7 +64,8 @@ Diagnostic (reported, no criterion; ``neck_study``). T-CRB-4: at one point (``al
 and with the neck band, and in the full tier the uncorrected DNS with the resolved wall
 band, 15 cells/D body cells and x cells ``R/7.5`` (none finer than the body's), ``R/25``,
 ``R/50`` and ``R/100`` over the neck: the contact part follows the neck's x cells alone
-(the band's ``R/50`` is where it has converged to the resolved value within ~0.002). The
+(the band's ``R/50`` is where it has converged to the resolved value within ~0.002). Its
+corrected runs keep the saturated contact damping, so that only the grid differs. The
 time-step check runs the corrected grid without the band (its forced-row variant has no
 ``r(s)`` table with the band).
 """
@@ -83,6 +88,10 @@ _COMMON = {"eta": ETA, "points": {1.0: [0.75, 1.25, 2.5, 6.0, 26.5], 4.0: [2.5, 
            # neck_cells_per_radius): the lateral neck flow of a contact, which the
            # correction does not model, dissipates on the body's cells (core/film.py)
            "neck_cells_per_radius": 50.0,
+           # the film's damping in contact at the actual gap ([lubrication] contact_damping):
+           # saturated at c(eta R), the soft contact kept 0.017-0.020 too much of its speed on
+           # every grid once the neck band stopped the grid over-dissipating (report v0.13.0)
+           "contact_damping": "gap",
            "dt_check": {"alpha": 1.0, "ratio": 2.5, "cells_per_diameter": 15.0,
                         "steps_per_contact": [40, 80, 160], "unforced_wall_rows": [1, 0]},
            "dt_tolerance": 0.02,
@@ -119,6 +128,14 @@ def resolved_overrides(spec: Any) -> dict[str, Any]:
             "grid.x_gap_cells_per_radius": float(g.x_gap_cells_per_radius)}
 
 
+def _corrected(p, scene, cpd: float):
+    """``scene`` corrected on ``cpd`` cells per diameter with the case's neck band and
+    contact damping (the compared runs and their clock)."""
+    return RS.corrected_scene(scene, cpd,
+                              neck_cells_per_radius=float(p["neck_cells_per_radius"]),
+                              contact_damping=str(p["contact_damping"]))
+
+
 def e_or_zero(r: RS.Run) -> float:
     """``e`` of a physical point: its measured value, 0 when it did not rebound (settled
     before or in contact)."""
@@ -153,9 +170,7 @@ def run(ctx):
     grids = [float(c) for c in p["cells_per_diameter"]]
     # the corrected runs from the tier's scene itself (its band settings do not apply to them)
     plain = [RS.st_scene(base, k * st_c, p["eta"], a) for a, k in pts]
-    neck = float(p.get("neck_cells_per_radius", 0.0))
-    coarse = {c: [RS.corrected_scene(s, c, neck_cells_per_radius=neck) for s in plain]
-              for c in grids}
+    coarse = {c: [_corrected(p, s, c) for s in plain] for c in grids}
     runs = RS.runs_of(resolved + [s for c in grids for s in coarse[c]], ctx, "coarse-rebound")
     n = len(pts)
     res_runs = runs[:n]
@@ -241,12 +256,10 @@ def _paired_cpu(ctx, p, base, st_c, grids) -> dict[float, float]:
     q = p["timing_point"]
     a, k = float(q["alpha"]), float(q["ratio"])
     plain = RS.st_scene(base, k * st_c, p["eta"], a)
-    neck = float(p.get("neck_cells_per_radius", 0.0))
-    warm = RS.corrected_scene(plain, grids[0], neck_cells_per_radius=neck).with_overrides(
-        **{"run.max_steps": 20})
+    warm = _corrected(p, plain, grids[0]).with_overrides(**{"run.max_steps": 20})
     scenes = [warm, RS.st_scene(base, k * st_c, p["eta"], a,
                                 **resolved_overrides(p["resolved_grid"]))]
-    scenes += [RS.corrected_scene(plain, c, neck_cells_per_radius=neck) for c in grids]
+    scenes += [_corrected(p, plain, c) for c in grids]
     res = run_sweep(scenes, workers=1, fresh=True, cache_dir=None,
                     progress=bool(getattr(ctx, "progress", False)),
                     desc="coarse-rebound, paired timing")
@@ -297,7 +310,9 @@ def _comparison(ctx, p, pts, res_runs, by_grid, st_c, paired) -> None:
     # the headline: the largest |de| of the most accurate grid (each grid's is its criterion)
     ctx.metric("best_grid_max_abs_de", min(w[0] for w in worst.values()))
     ctx.table("T-CRB-1", "Corrected rebounds on coarse grids ([grid] wall_band = false, "
-              "[lubrication] defaults) against the resolved DNS of the same scene, point by "
+              f"[lubrication] neck_cells_per_radius = {p['neck_cells_per_radius']:g}, "
+              f"contact_damping = \"{p['contact_damping']}\", the other keys at their "
+              "defaults) against the resolved DNS of the same scene, point by "
               "point at the same viscosity (eta = 0.01): e (0 without rebound), and its "
               "approach V_c/V_t and contact -V_r/V_c parts; 'd' = corrected - resolved; "
               "CPU time per rebound",

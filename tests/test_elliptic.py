@@ -105,16 +105,21 @@ def test_fd_backward_error_random_stretched_grids(sys_):
 def test_solve_add_is_target_plus_solve(sys_):
     """``solve_add(b, t)`` adds the solve to ``t`` (a padded array's interior) inside the
     last product: equal to ``t + solve(b)`` to the rounding of one addition (bitwise while
-    BLAS takes the modes in one inner block), the ghosts untouched."""
+    BLAS takes the modes in one inner block), the ghosts untouched. An addition's rounding
+    is relative to its terms, not to its result: where ``t`` and the solve nearly cancel,
+    the two orders differ by an ulp of the terms (hypothesis found 1.4e-17 on a result of
+    0.028 whose terms were of order 1)."""
     grid, var, a, c, rng = sys_
     fd = FastDiagonalization(*operators(grid, var), a, c)
     b = rng.standard_normal((fd.op_x.m, fd.op_y.m))
     padded = rng.standard_normal((fd.op_x.m + 3, fd.op_y.m + 2))
     before = padded.copy()
     target = padded[2:2 + fd.op_x.m, 1:1 + fd.op_y.m]
-    ref = target + fd.solve(b)
+    x = fd.solve(b)
+    ref = target + x
+    scale = np.abs(target) + np.abs(x)
     fd.solve_add(b, target)
-    assert np.all(np.abs(target - ref) <= 2 * EPS * np.abs(ref))
+    assert np.all(np.abs(target - ref) <= 2 * EPS * scale)
     inner = np.zeros(padded.shape, dtype=bool)
     inner[2:2 + fd.op_x.m, 1:1 + fd.op_y.m] = True
     assert np.array_equal(padded[~inner], before[~inner])

@@ -237,18 +237,20 @@ def _check_lubrication(lub: Lubrication, grid: GridSpec | None, dom: Domain | No
                    f"{body.radius / lub.activation_cells:.4g} m, or lower activation_cells")
     else:
         hint = ""
-        if lub.neck_cells_per_radius == 0.0 and not grid.has_wall_band:
-            hint = ("; without it the contact's neck flow dissipates on the body's cells "
-                    "(coarse-rebound, T-CRB-4): [lubrication] neck_cells_per_radius = 50 "
-                    "resolves it")
+        if not grid.has_wall_band and (lub.neck_cells_per_radius == 0.0
+                                       or lub.contact_damping != "gap"):
+            hint = ("; without them the contact's neck flow dissipates on the body's cells "
+                    "(coarse-rebound, T-CRB-4) and the saturated damping under-damps a soft "
+                    "contact: set neck_cells_per_radius = 50 and contact_damping = \"gap\"")
         warn.append("[lubrication]: experimental: its calibration (the grid's resolved "
                     "share of the film force, measured on the frozen-gap problem) holds for "
-                    "a body at rest; with the neck band (neck_cells_per_radius = 50) a "
-                    "corrected rebound's e is within 0.0196 of the resolved DNS on 15 cells "
-                    "per diameter, 0.0129 on 21 and 0.0133 on 30, without it within 0.0225, "
-                    "0.0137 and 0.0107 (max |e_corr - e_resolved| over coarse-rebound's "
-                    "quick points, reports v0.13.0 and v0.12.1; scenes/README.md, issue 17)"
-                    + hint)
+                    "a body at rest; with the neck band (neck_cells_per_radius = 50) and the "
+                    "film's damping at the actual gap in contact (contact_damping = \"gap\") "
+                    "a corrected rebound's e is within 0.0090 of the resolved DNS on 15 "
+                    "cells per diameter, 0.0130 on 21 and 0.0138 on 30; with neither within "
+                    "0.0225, 0.0137 and 0.0107 (max |e_corr - e_resolved| over "
+                    "coarse-rebound's quick points, reports v0.14.0 and v0.12.1; "
+                    "scenes/README.md, issue 17)" + hint)
 
 
 def _check_grid(grid: GridSpec, dom: Domain, body: Body | None, contact: Contact | None,

@@ -226,3 +226,32 @@ def test_film_frontier_against_a_known_ladder(tmp_path):
     text = (tmp_path / "tables" / "T-SVE-5.md").read_text()
     assert "corrected" in text and "resolved (reference)" in text
     assert (tmp_path / "figures" / "speed_vs_error_film.png").exists()
+    assert "validated_best_abs_error" not in m  # no validated ladder given
+
+
+def test_film_frontier_takes_the_validated_ladder_as_its_own_kind(tmp_path):
+    """A validated level (neck band + gap damping) at 0.001 for 3 s beats the resolved 10 s
+    level (0.01): it joins the frontier, its metrics are its own, and the default corrected
+    ladder's are unchanged by it."""
+    from verification.case import CaseContext
+    from verification.cases.speed_vs_error import film_frontier
+
+    ctx = CaseContext(case_id="x", tier="quick", out_dir=tmp_path, params={})
+    e_ref = 0.5
+    ok = [{"cpd": c, "gap": g, "cells": 100 * c, "steps": 10, "cpu": cpu, "e": e_ref + d}
+          for c, g, cpu, d in ((10, 5, 1.0, 0.1), (20, 10, 10.0, -0.01), (40, 20, 100.0, 0.0))]
+    cor = [{"kind": "corrected", "cpd": 15, "cells": 750, "steps": 10, "cpu": 0.5,
+            "e": e_ref + 10 ** -1.5},
+           {"kind": "validated", "cpd": 15, "cells": 900, "steps": 12, "cpu": 3.0,
+            "e": e_ref - 0.001}]
+    film_frontier(ctx, ok, cor)
+    m = ctx.metrics
+    assert m["corrected_best_abs_error"] == pytest.approx(10 ** -1.5, rel=1e-12)
+    assert m["validated_best_abs_error"] == pytest.approx(0.001, rel=1e-9)
+    assert m["validated_max_abs_error"] == pytest.approx(0.001, rel=1e-9)
+    # frontier in CPU: corrected 0.5 s, validated 3 s (the resolved 10 s is beaten)
+    assert m["film_frontier_points"] == 2
+    assert m["film_frontier_validated_points"] == 1 and m["film_frontier_corrected_points"] == 1
+    assert m["film_frontier_work_validated_points"] == 1
+    assert math.isnan(m["validated_best_cpu_ratio_at_error"])  # below the ladder's errors
+    assert "neck band + gap damping" in (tmp_path / "tables" / "T-SVE-5.md").read_text()

@@ -56,8 +56,11 @@ cost growth of one rebound.
    A third ladder, the corrected film (issue 17, item 5): the same rebound on grids
    without the wall band and with the sub-grid film correction
    (``verification.rebound_study.corrected_scene``), quick 10, 14, 20, 28 and full 10, 15,
-   21, 30 cells per diameter. T-SVE-5 and figure ``speed_vs_error_film``: CPU per rebound
-   against ``|e - e_ref|`` with ``e_ref`` the finest resolved run, both films, the
+   21, 30 cells per diameter, with the correction's defaults and again with the settings
+   ``coarse-rebound`` validates (``VALIDATED``: the neck band, ``[lubrication]
+   neck_cells_per_radius = 50``, and the film's damping at the actual gap in contact,
+   ``contact_damping = "gap"``). T-SVE-5 and figure ``speed_vs_error_film``: CPU per
+   rebound against ``|e - e_ref|`` with ``e_ref`` the finest resolved run, both films, the
    frontier (the points no other point beats in both), and per corrected level the
    resolved ladder's CPU at its error (log-log interpolation) over its own. Reported, no
    criterion: ``coarse-rebound`` holds the corrected film's criteria.
@@ -123,6 +126,9 @@ from verification.work_precision import (
 QUICK_LADDER = [(10.0, 5, 25.0), (14.0, 7, 35.0), (20.0, 10, 50.0), (28.0, 14, 70.0)]
 FULL_LADDER = [(10.0, 7, 35.0), (15.0, 10, 50.0), (21.0, 14, 70.0), (30.0, 20, 100.0)]
 JO_LADDER = [(10, 5), (14, 7), (20, 10), (28, 14), (40, 20)]  # (cells/D, film cells)
+# the corrected film with the settings coarse-rebound validates (its criteria pass with them):
+# the neck band and the film's damping at the actual gap in contact, a fourth ladder
+VALIDATED = {"neck_cells_per_radius": 50.0, "contact_damping": "gap"}
 
 PARAMS = {
     "quick": {
@@ -134,7 +140,8 @@ PARAMS = {
         "e": {"scene": "seed-rebound-quick.toml", "target_stokes": 40.0, "eta": 0.01,
               "alpha": 1.0, "ladder": QUICK_LADDER, "workers": 1, "fresh": False,
               "ode_repeat": 50, "ode_budget_s": 1.5, "closed_repeat": 15,
-              "factorized": True, "corrected_ladder": [10.0, 14.0, 20.0, 28.0]},
+              "factorized": True, "corrected_ladder": [10.0, 14.0, 20.0, 28.0],
+              "validated_correction": VALIDATED},
     },
     "full": {
         "numba_threads": 1,
@@ -145,7 +152,8 @@ PARAMS = {
         "e": {"scene": "seed-rebound.toml", "target_stokes": 40.0, "eta": 0.01,
               "alpha": 1.0, "ladder": FULL_LADDER, "workers": 1, "fresh": False,
               "ode_repeat": 50, "ode_budget_s": 3.0, "closed_repeat": 25,
-              "factorized": True, "corrected_ladder": [10.0, 15.0, 21.0, 30.0]},
+              "factorized": True, "corrected_ladder": [10.0, 15.0, 21.0, 30.0],
+              "validated_correction": VALIDATED},
     },
 }
 
@@ -462,12 +470,18 @@ def _e_study(ctx, p):
         from verification.rebound_study import corrected_scene
 
         held = base.with_overrides(**{"fluid.viscosity": mu})
-        scenes_c = [corrected_scene(held, cpd) for cpd in p["corrected_ladder"]]
+        ladder = [float(c) for c in p["corrected_ladder"]]
+        scenes_c = [corrected_scene(held, cpd) for cpd in ladder]
+        kinds, cpds = ["corrected"] * len(ladder), list(ladder)
+        if p.get("validated_correction"):
+            scenes_c += [corrected_scene(held, cpd, **p["validated_correction"])
+                         for cpd in ladder]
+            kinds, cpds = kinds + ["validated"] * len(ladder), cpds + ladder
         res_c = run_sweep(scenes_c, workers=p["workers"], fresh=p["fresh"],
                           progress=ctx.progress, desc="speed-vs-error DNS (corrected film)")
-        for cpd, s, r, inf in zip(p["corrected_ladder"], scenes_c, res_c, res_c.info,
-                                  strict=True):
-            dns_c.append({"cpd": float(cpd), "cells": s.n_cells, "e": _f(r.get("e")),
+        for kind, cpd, s, r, inf in zip(kinds, cpds, scenes_c, res_c, res_c.info,
+                                        strict=True):
+            dns_c.append({"kind": kind, "cpd": cpd, "cells": s.n_cells, "e": _f(r.get("e")),
                           "St": _f(r.get("St")), "status": r.get("status"),
                           "message": r.get("message"), "wall": _f(inf.get("wall_time_s")),
                           "cpu": _f(inf.get("cpu_time_s")), "origin": inf.get("origin"),
@@ -756,11 +770,14 @@ def film_frontier(ctx, ok, dns_c):
     fine = ok[-1]
     res = [{**x, "kind": "resolved", "grid": f"{x['cpd']:g} / {x['gap']}"} for x in ok[:-1]]
     cor = [{**x, "kind": "corrected", "grid": f"{x['cpd']:g} / -"} for x in dns_c
-           if math.isfinite(x["e"])]
-    for x in res + cor:
+           if math.isfinite(x["e"]) and x.get("kind", "corrected") == "corrected"]
+    # the validated settings (neck band, damping at the actual gap): VALIDATED
+    val = [{**x, "kind": "corrected, neck band + gap damping", "grid": f"{x['cpd']:g} / -"}
+           for x in dns_c if math.isfinite(x["e"]) and x.get("kind") == "validated"]
+    for x in res + cor + val:
         x["abs_err"] = abs(x["e"] - fine["e"])
         x["work"] = x["cells"] * _f(x["steps"])
-    pts = res + cor
+    pts = res + cor + val
     front = {int(i) for i in pareto_front([x["cpu"] for x in pts], [x["abs_err"] for x in pts])}
     # the same frontier in work (cells x steps), which one run's clock cannot move (a fresh
     # worker's first run also loads the compiled kernels)
@@ -772,7 +789,7 @@ def film_frontier(ctx, ok, dns_c):
     rows = []
     for i, x in enumerate(pts):
         at = math.nan
-        if x["kind"] == "corrected" and len(lr) >= 2 and x["abs_err"] > 0:
+        if x["kind"] != "resolved" and len(lr) >= 2 and x["abs_err"] > 0:
             le = np.log([a for a, _ in lr])
             lc = np.log([b for _, b in lr])
             t = math.log(x["abs_err"])
@@ -787,7 +804,10 @@ def film_frontier(ctx, ok, dns_c):
                  0.0, "-", "-", math.nan])
     ctx.table("T-SVE-5", "Resolved film (the wall band, the ladder of T-SVE-3) against "
               "corrected film ([grid] wall_band = false with the sub-grid film correction, "
-              "verification.rebound_study.corrected_scene) for the same rebound: CPU per "
+              "verification.rebound_study.corrected_scene: its defaults, and with the neck "
+              "band and the damping at the actual gap that coarse-rebound validates, "
+              "[lubrication] neck_cells_per_radius = 50, contact_damping = \"gap\") for "
+              "the same rebound: CPU per "
               "rebound against |e - e_ref|, e_ref the finest resolved run; 'frontier': no "
               "other point is both cheaper (in CPU; in work) and closer; 'resolved CPU at "
               "this error': the "
@@ -816,6 +836,16 @@ def film_frontier(ctx, ok, dns_c):
     ratios = [x["cpu_ratio_at_error"] for x in cor if math.isfinite(x["cpu_ratio_at_error"])]
     if ratios:
         ctx.timing("corrected_max_cpu_ratio_at_error", max(ratios))
+    if val:
+        ctx.metric("film_frontier_work_validated_points",
+                   sum(pts[i]["kind"] == val[0]["kind"] for i in front_w))
+        ctx.timing("film_frontier_validated_points",
+                   sum(x["kind"] == val[0]["kind"] for x in on))
+        vbest = min(val, key=lambda x: x["abs_err"])
+        ctx.metric("validated_best_abs_error", vbest["abs_err"])
+        ctx.metric("validated_max_abs_error", max(x["abs_err"] for x in val))
+        ctx.timing("validated_best_cpu_s", vbest["cpu"])
+        ctx.timing("validated_best_cpu_ratio_at_error", vbest["cpu_ratio_at_error"])
     ctx.note(
         "T-SVE-5 (resolved against corrected film, e_ref the finest resolved run "
         f"{fine['cpd']:g}/{fine['gap']}, e = {fine['e']:.4f}): the frontier holds "
@@ -829,17 +859,24 @@ def film_frontier(ctx, ok, dns_c):
                                        if math.isfinite(x["cpu_ratio_at_error"]) else
                                        " (outside the resolved ladder's error range)")
             for x in cor)
+        + "".join(
+            f"; with the neck band and the gap damping, {x['cpd']:g} cells per D: |e - "
+            f"e_ref| = {x['abs_err']:.3g} at {x['cpu']:.3g} s CPU" for x in val)
         + ". CPU times of cached runs are those recorded when they ran; the work column is "
         "the machine-independent count.")
-    _film_figure(ctx, res, cor, front, pts, fine)
+    _film_figure(ctx, res, cor, front, pts, fine, val)
 
 
-def _film_figure(ctx, res, cor, front, pts, fine):
+def _film_figure(ctx, res, cor, front, pts, fine, val=()):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for group, m, col, label in ((res, "o-", "k", "resolved film (wall band)"),
-                                 (cor, "s--", "tab:orange", "corrected film (coarse grid)")):
+                                 (cor, "s--", "tab:orange", "corrected film (coarse grid)"),
+                                 (val, "^:", "tab:blue", "corrected, neck band + gap "
+                                                         "damping")):
+        if not group:
+            continue
         g = [x for x in group if x["abs_err"] > 0]
         ax.plot([x["cpu"] for x in g], [x["abs_err"] for x in g], m, color=col, label=label)
         for x in g:

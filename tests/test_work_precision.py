@@ -255,3 +255,19 @@ def test_film_frontier_takes_the_validated_ladder_as_its_own_kind(tmp_path):
     assert m["film_frontier_work_validated_points"] == 1
     assert math.isnan(m["validated_best_cpu_ratio_at_error"])  # below the ladder's errors
     assert "neck band + gap damping" in (tmp_path / "tables" / "T-SVE-5.md").read_text()
+    assert not any("does not approach" in n for n in ctx.notes)  # one level: no trend
+
+
+def test_film_frontier_says_when_a_corrected_ladder_moves_away_from_the_reference(tmp_path):
+    from verification.case import CaseContext
+    from verification.cases.speed_vs_error import film_frontier
+
+    ctx = CaseContext(case_id="x", tier="quick", out_dir=tmp_path, params={})
+    ok = [{"cpd": c, "gap": g, "cells": 100 * c, "steps": 10, "cpu": cpu, "e": 0.5 + d}
+          for c, g, cpu, d in ((10, 5, 1.0, 0.01), (20, 10, 10.0, 0.004), (40, 20, 100.0, 0.0))]
+    cor = [{"kind": "validated", "cpd": c, "cells": 90 * c, "steps": 12, "cpu": 0.1 * c,
+            "e": 0.5 - d} for c, d in ((10, 0.005), (20, 0.01), (30, 0.015))]
+    film_frontier(ctx, ok, cor)
+    said = [n for n in ctx.notes if "does not approach" in n]
+    assert len(said) == 1 and "neck band and the gap damping" in said[0]
+    assert "0.005 on the coarsest, 0.015 on the finest" in said[0] and "0.004" in said[0]

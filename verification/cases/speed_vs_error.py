@@ -864,6 +864,18 @@ def film_frontier(ctx, ok, dns_c):
             f"e_ref| = {x['abs_err']:.3g} at {x['cpu']:.3g} s CPU" for x in val)
         + ". CPU times of cached runs are those recorded when they ran; the work column is "
         "the machine-independent count.")
+    for kind, group in (("the defaults", cor), ("the neck band and the gap damping", val)):
+        errs = [x["abs_err"] for x in sorted(group, key=lambda x: x["work"])]
+        if len(errs) >= 2 and not errs[-1] < errs[0]:
+            # the reading follows from the run: a corrected ladder whose distance to the
+            # finest resolved run does not shrink with its cells
+            ctx.note(f"The corrected ladder with {kind} does not approach the finest resolved "
+                     f"run as its cells grow (|e - e_ref| {errs[0]:.3g} on the coarsest, "
+                     f"{errs[-1]:.3g} on the finest): its e converges to a value "
+                     f"{errs[-1]:.3g} from that run's, whose own last change is "
+                     f"{abs(ok[-1]['e'] - ok[-2]['e']):.3g} (not yet in the asymptotic "
+                     "range, T-SVE-3). coarse-rebound compares the corrected film with the "
+                     "seed's resolution instead.")
     _film_figure(ctx, res, cor, front, pts, fine, val)
 
 

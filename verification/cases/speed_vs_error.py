@@ -871,8 +871,8 @@ def film_frontier(ctx, ok, dns_c):
             # finest resolved run does not shrink with its cells
             ctx.note(f"The corrected ladder with {kind} does not approach the finest resolved "
                      f"run as its cells grow (|e - e_ref| {errs[0]:.3g} on the coarsest, "
-                     f"{errs[-1]:.3g} on the finest): its e converges to a value "
-                     f"{errs[-1]:.3g} from that run's, whose own last change is "
+                     f"{errs[-1]:.3g} on the finest), against that run's own last change "
+                     "under refinement, "
                      f"{abs(ok[-1]['e'] - ok[-2]['e']):.3g} (not yet in the asymptotic "
                      "range, T-SVE-3). coarse-rebound compares the corrected film with the "
                      "seed's resolution instead.")

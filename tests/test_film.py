@@ -254,3 +254,17 @@ def film_neck(spacing=2 * R / 15, eta=ETA, neck_cells_per_radius=50.0, unforced_
     return FilmCorrection(mu=MU, radius=R, eta=eta, spacing=spacing, activation_cells=4.0,
                           unforced_wall_rows=unforced_wall_rows, rho_f=rho_f,
                           neck_cells_per_radius=neck_cells_per_radius)
+
+
+def test_the_neck_tables_resolve_the_oscillation_with_the_lowest_points_place_in_its_row():
+    """Under a coarse row the band's thin columns make r oscillate with a period of one cell
+    in s (core/film.py): on 15 cells per diameter r peaks near s = 2.5 and 3.5 and dips
+    near 3 (+-0.025 at s = 2-3), where the square-cell table rises monotonically; the
+    tables sample every eighth of a cell so that their interpolant follows it."""
+    t = dict(NECK_RESOLVED_FRACTION[(15, 50.0)])
+    assert t[2.5] > t[3.0] + 0.01 and t[3.5] > t[3.0] + 0.02 and t[3.5] > t[4.0]
+    assert t[2.5] - t[2.0] > 0.04  # the swing at s = 2-3
+    s = [x for x in t if 1.0 <= x <= 8.0]
+    assert np.allclose(np.diff(s), 0.125)
+    sq = [resolved_fraction(x, 1) for x in s]
+    assert np.all(np.diff(sq) > 0)

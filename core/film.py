@@ -66,6 +66,7 @@ resistance (``theory.lubrication``), which the correction adds to the DNS's forc
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -264,37 +265,49 @@ def resolved_fraction(x: float, unforced_wall_rows: int = 1) -> float:
     return f(x)
 
 
-def neck_resolved_fraction(x: float, cells_per_diameter: float,
-                           neck_cells_per_radius: float) -> float:
-    """``r(s)`` at ``x = s = h/Delta`` on a corrected grid of ``cells_per_diameter`` with the
-    neck band of ``neck_cells_per_radius`` (:data:`NECK_RESOLVED_FRACTION`, one unforced
-    row): the measured grid's table, or between two measured grids linear in the cell size
-    ``Delta = 2R/cpd``. ValueError outside the measured grids."""
+@functools.cache
+def neck_fraction_function(cells_per_diameter: float, neck_cells_per_radius: float):
+    """``r(s)`` on a corrected grid of ``cells_per_diameter`` with the neck band of
+    ``neck_cells_per_radius`` (:data:`NECK_RESOLVED_FRACTION`, one unforced row): the
+    measured grid's table, or between two measured grids linear in the cell size ``Delta =
+    2R/cpd``. Chosen once per grid (the film evaluates it every sub-step). ValueError,
+    naming the limit and the fix, for a band or grid without a measured table."""
+    where = f"neck_cells_per_radius = {neck_cells_per_radius:g}"
     grids = _NECK_FRACTIONS.get(float(neck_cells_per_radius))
     if grids is None:
-        raise ValueError(f"neck_resolved_fraction: no table for neck_cells_per_radius = "
-                         f"{neck_cells_per_radius:g}; measured for {sorted(_NECK_FRACTIONS)}")
+        raise ValueError(f"{where}: r(s) with the neck band is measured for "
+                         f"neck_cells_per_radius in {sorted(_NECK_FRACTIONS)}")
     cpd = float(cells_per_diameter)
     lo, hi = grids[0][0], grids[-1][0]
     if not lo * (1.0 - 1e-9) <= cpd <= hi * (1.0 + 1e-9):
-        raise ValueError(f"neck_resolved_fraction: {cpd:.4g} cells per diameter is outside "
-                         f"the measured grids, {lo:g} to {hi:g} (neck_cells_per_radius = "
-                         f"{neck_cells_per_radius:g})")
+        raise ValueError(f"{where}: r(s) with the neck band is measured on {lo:g} to {hi:g} "
+                         f"cells per diameter, this grid has {cpd:.4g}: set [grid] "
+                         f"cells_per_diameter within that range, or neck_cells_per_radius = 0")
     for (c0, f0), (c1, f1) in zip(grids, grids[1:], strict=False):
         if abs(cpd - c0) <= 1e-9 * c0:
-            return f0(x)
+            return f0
         if c0 < cpd < c1:
             w = (1.0 / c0 - 1.0 / cpd) / (1.0 / c0 - 1.0 / c1)  # linear in Delta ~ 1/cpd
-            return (1.0 - w) * f0(x) + w * f1(x)
-    return grids[-1][1](x)
+
+            def between(x: float, f0=f0, f1=f1, w=w) -> float:
+                return (1.0 - w) * f0(x) + w * f1(x)
+
+            return between
+    return grids[-1][1]
+
+
+def neck_resolved_fraction(x: float, cells_per_diameter: float,
+                           neck_cells_per_radius: float) -> float:
+    """``r(s)`` at ``x = s = h/Delta`` (:func:`neck_fraction_function`)."""
+    return neck_fraction_function(float(cells_per_diameter), float(neck_cells_per_radius))(x)
 
 
 def check_neck_band(neck_cells_per_radius: float, cells_per_diameter: float, eta: float,
                     unforced_wall_rows: int = 1) -> None:
     """ValueError (naming the limit and the fix) unless the neck band's ``r(s)`` was
     measured for this grid: one unforced wall row, the band's half-width
-    :data:`NECK_HALF_WIDTH` (``core.grid.neck_half_width``: eta <= 0.01125) and cells per
-    diameter within the measured grids."""
+    :data:`NECK_HALF_WIDTH` (``core.grid.neck_half_width``: eta <= 0.01125) and a measured
+    band and range of cells per diameter (:func:`neck_fraction_function`)."""
     where = f"neck_cells_per_radius = {neck_cells_per_radius:g}"
     if unforced_wall_rows != 1:
         raise ValueError(f"{where}: r(s) with the neck band is measured with 1 unforced wall "
@@ -304,16 +317,7 @@ def check_neck_band(neck_cells_per_radius: float, cells_per_diameter: float, eta
         raise ValueError(f"{where}: at eta = {eta:g} the neck band is {half:.3g} R wide; r(s) "
                          f"is measured with {NECK_HALF_WIDTH:g} R, which needs eta <= "
                          f"{NECK_HALF_WIDTH ** 2 / 8:g}; set neck_cells_per_radius = 0")
-    grids = _NECK_FRACTIONS.get(float(neck_cells_per_radius))
-    if grids is None:
-        raise ValueError(f"{where}: r(s) with the neck band is measured for "
-                         f"neck_cells_per_radius in {sorted(_NECK_FRACTIONS)}")
-    lo, hi = grids[0][0], grids[-1][0]
-    if not lo * (1.0 - 1e-9) <= cells_per_diameter <= hi * (1.0 + 1e-9):
-        raise ValueError(f"{where}: r(s) with the neck band is measured on {lo:g} to {hi:g} "
-                         f"cells per diameter, this grid has {cells_per_diameter:.4g}: set "
-                         f"[grid] cells_per_diameter within that range, or "
-                         f"neck_cells_per_radius = 0")
+    neck_fraction_function(float(cells_per_diameter), float(neck_cells_per_radius))
 
 
 @dataclass(frozen=True)
@@ -364,8 +368,8 @@ class FilmCorrection:
     def resolved(self, s: float) -> float:
         """``r(s)`` of this correction's grid (square cells, or the neck band's table)."""
         if self.neck_cells_per_radius > 0.0:
-            return neck_resolved_fraction(s, self.cells_per_diameter,
-                                          self.neck_cells_per_radius)
+            return neck_fraction_function(self.cells_per_diameter,
+                                          float(self.neck_cells_per_radius))(s)
         return resolved_fraction(s, self.unforced_wall_rows)
 
     def contact_coefficient(self, delta_n: float) -> float:
